@@ -1,1 +1,340 @@
-//! TODO
+//! PNG and EXR reading and writing (SPEC section 7).
+//!
+//! In memory an image is linear RGB plus coverage alpha in f64, so that the oracle's results are
+//! never narrowed before they are compared. EXR files hold f32 linear RGBA. PNG files hold 8-bit
+//! codes: `linear` writes round(255 v), `srgb` applies the IEC 61966-2-1 curve first; reading undoes
+//! the same encoding. 16-bit, grey and grey+alpha PNGs are accepted on input.
+//!
+//! Writing is atomic: the image goes to a temporary file beside the target, which is renamed over
+//! it only when complete, so a failed write never leaves part of a file.
+
+use crate::scene::Encoding;
+use std::path::{Path, PathBuf};
+
+/// A linear RGBA image, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major, `width * height` pixels of [r, g, b, a].
+    pub pixels: Vec<[f64; 4]>,
+}
+
+impl Image {
+    /// An image filled with `fill`.
+    pub fn new(width: u32, height: u32, fill: [f64; 4]) -> Self {
+        Image {
+            width,
+            height,
+            pixels: vec![fill; width as usize * height as usize],
+        }
+    }
+
+    pub fn get(&self, x: u32, y: u32) -> [f64; 4] {
+        self.pixels[y as usize * self.width as usize + x as usize]
+    }
+
+    pub fn set(&mut self, x: u32, y: u32, v: [f64; 4]) {
+        let w = self.width as usize;
+        self.pixels[y as usize * w + x as usize] = v;
+    }
+
+    /// The same image upside down (row 0 becomes the last row).
+    pub fn flipped_y(&self) -> Image {
+        let w = self.width as usize;
+        let pixels = self.pixels.chunks(w).rev().flatten().copied().collect();
+        Image {
+            width: self.width,
+            height: self.height,
+            pixels,
+        }
+    }
+
+    /// Every value rounded through the 8-bit PNG encoding and back: what a PNG of this image
+    /// would read back as.
+    pub fn quantized(&self, encoding: Encoding) -> Image {
+        let q = |v: f64| decode(encode(v, encoding), encoding);
+        let pixels = self
+            .pixels
+            .iter()
+            .map(|p| [q(p[0]), q(p[1]), q(p[2]), q(p[3])])
+            .collect();
+        Image {
+            width: self.width,
+            height: self.height,
+            pixels,
+        }
+    }
+}
+
+/// What can go wrong reading or writing an image; always names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ImageError {
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid {format} file: {message}")]
+    Decode {
+        path: PathBuf,
+        format: &'static str,
+        message: String,
+    },
+    #[error("{path}: {message}")]
+    Content { path: PathBuf, message: String },
+    #[error("{path}: unknown image extension (expected .png or .exr)")]
+    Extension { path: PathBuf },
+    #[error("{path}: cannot write: {message}")]
+    Write { path: PathBuf, message: String },
+}
+
+/// The image format a path names, by extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Exr,
+}
+
+impl Format {
+    pub fn of(path: &Path) -> Result<Format, ImageError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("png") => Ok(Format::Png),
+            Some("exr") => Ok(Format::Exr),
+            _ => Err(ImageError::Extension {
+                path: path.to_path_buf(),
+            }),
+        }
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1), linear -> encoded, on [0, 1].
+pub fn srgb_encode(v: f64) -> f64 {
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The inverse sRGB transfer function, encoded -> linear, on [0, 1].
+pub fn srgb_decode(v: f64) -> f64 {
+    if v <= 0.040_45 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A linear value to its 8-bit code: clamp to [0, 1], encode, round(255 v).
+pub fn encode(v: f64, encoding: Encoding) -> u8 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    let e = match encoding {
+        Encoding::Linear => v,
+        Encoding::Srgb => srgb_encode(v),
+    };
+    (255.0 * e).round() as u8
+}
+
+/// An 8-bit code (or a 16-bit one scaled to [0, 1]) back to linear.
+pub fn decode_unit(e: f64, encoding: Encoding) -> f64 {
+    match encoding {
+        Encoding::Linear => e,
+        Encoding::Srgb => srgb_decode(e),
+    }
+}
+
+pub fn decode(code: u8, encoding: Encoding) -> f64 {
+    decode_unit(code as f64 / 255.0, encoding)
+}
+
+/// Reads a PNG (decoded with `encoding`; alpha is never encoded) or an EXR (linear; `encoding`
+/// ignored). Missing alpha reads as 1. NaN or infinite EXR samples are an error.
+pub fn read(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
+    match Format::of(path)? {
+        Format::Png => read_png(path, encoding),
+        Format::Exr => read_exr(path),
+    }
+}
+
+fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
+    let bytes = std::fs::read(path).map_err(|source| ImageError::Read {
+        path: path.into(),
+        source,
+    })?;
+    let img =
+        image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
+            ImageError::Decode {
+                path: path.into(),
+                format: "PNG",
+                message: e.to_string(),
+            }
+        })?;
+    let rgba = img.to_rgba16();
+    let (width, height) = rgba.dimensions();
+    let pixels = rgba
+        .pixels()
+        .map(|p| {
+            let c = |k: usize| decode_unit(p.0[k] as f64 / 65535.0, encoding);
+            [c(0), c(1), c(2), p.0[3] as f64 / 65535.0]
+        })
+        .collect();
+    Ok(Image {
+        width,
+        height,
+        pixels,
+    })
+}
+
+fn read_exr(path: &Path) -> Result<Image, ImageError> {
+    use exr::prelude::read_first_flat_layer_from_file;
+    if let Err(source) = std::fs::metadata(path) {
+        return Err(ImageError::Read {
+            path: path.into(),
+            source,
+        });
+    }
+    let image = read_first_flat_layer_from_file(path).map_err(|e| ImageError::Decode {
+        path: path.into(),
+        format: "EXR",
+        message: e.to_string(),
+    })?;
+    let layer = &image.layer_data;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    let channels = &layer.channel_data.list;
+    let find = |name: &str| channels.iter().position(|c| c.name.to_string() == name);
+    let sample =
+        |c: usize, i: usize| channels[c].sample_data.value_by_flat_index(i).to_f32() as f64;
+    // RGB(A); else a single channel (Y, Z, depth...) replicated to grey.
+    let rgb = match (find("R"), find("G"), find("B")) {
+        (Some(r), Some(g), Some(b)) => [r, g, b],
+        _ if !channels.is_empty() => {
+            let c = find("Y").unwrap_or(0);
+            [c, c, c]
+        }
+        _ => {
+            return Err(ImageError::Content {
+                path: path.into(),
+                message: "EXR has no channels".into(),
+            });
+        }
+    };
+    let alpha = find("A");
+    let mut pixels = Vec::with_capacity(w * h);
+    for i in 0..w * h {
+        let p = [
+            sample(rgb[0], i),
+            sample(rgb[1], i),
+            sample(rgb[2], i),
+            alpha.map_or(1.0, |a| sample(a, i)),
+        ];
+        if let Some(k) = p.iter().position(|v| !v.is_finite()) {
+            let (x, y) = (i % w, i / w);
+            let ch = ["R", "G", "B", "A"][k];
+            return Err(ImageError::Content {
+                path: path.into(),
+                message: format!(
+                    "non-finite sample {} at pixel ({x}, {y}), channel {ch}",
+                    p[k]
+                ),
+            });
+        }
+        pixels.push(p);
+    }
+    Ok(self::Image {
+        width: w as u32,
+        height: h as u32,
+        pixels,
+    })
+}
+
+/// Writes `img` atomically as PNG (8-bit RGBA with `encoding`) or EXR (f32 linear RGBA), by
+/// extension. Non-finite values are an error, not a file.
+pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageError> {
+    let format = Format::of(path)?;
+    if let Some(i) = img
+        .pixels
+        .iter()
+        .position(|p| p.iter().any(|v| !v.is_finite()))
+    {
+        let w = img.width as usize;
+        return Err(ImageError::Write {
+            path: path.into(),
+            message: format!(
+                "refusing to write a non-finite value at pixel ({}, {})",
+                i % w,
+                i / w
+            ),
+        });
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let werr = |message: String| ImageError::Write {
+        path: path.into(),
+        message,
+    };
+    let suffix = match format {
+        Format::Png => ".png",
+        Format::Exr => ".exr",
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(".phong-oracle-")
+        .suffix(suffix)
+        .tempfile_in(dir)
+        .map_err(|e| werr(format!("cannot create a file in {}: {e}", dir.display())))?;
+    match format {
+        Format::Png => {
+            let mut buf = image::RgbaImage::new(img.width, img.height);
+            for (dst, src) in buf.pixels_mut().zip(&img.pixels) {
+                let a = (255.0 * src[3].clamp(0.0, 1.0)).round() as u8;
+                dst.0 = [
+                    encode(src[0], encoding),
+                    encode(src[1], encoding),
+                    encode(src[2], encoding),
+                    a,
+                ];
+            }
+            buf.save_with_format(tmp.path(), image::ImageFormat::Png)
+                .map_err(|e| werr(e.to_string()))?;
+        }
+        Format::Exr => {
+            let w = img.width as usize;
+            exr::prelude::write_rgba_file(tmp.path(), w, img.height as usize, |x, y| {
+                let p = img.pixels[y * w + x];
+                (p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32)
+            })
+            .map_err(|e| werr(e.to_string()))?;
+        }
+    }
+    tmp.persist(path).map_err(|e| werr(e.error.to_string()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_round_trips_every_code() {
+        for c in 0..=255u8 {
+            let v = decode(c, Encoding::Srgb);
+            assert_eq!(encode(v, Encoding::Srgb), c, "code {c} -> {v}");
+            assert_eq!(encode(decode(c, Encoding::Linear), Encoding::Linear), c);
+        }
+    }
+
+    #[test]
+    fn srgb_curve_is_continuous_at_the_knee() {
+        // The two pieces meet at 0.0031308 -> 0.04045 to within the standard's rounding (1e-7).
+        let lo = 12.92 * 0.003_130_8;
+        let hi = 1.055 * 0.003_130_8f64.powf(1.0 / 2.4) - 0.055;
+        assert!((lo - hi).abs() < 1e-7, "{lo} vs {hi}");
+    }
+}

@@ -14,3 +14,4 @@ pub mod grade;
 pub mod image_io;
 pub mod reference;
 pub mod scene;
+pub mod tolerance;

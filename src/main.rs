@@ -1,1 +1,7 @@
-fn main() {}
+//! The `phong-oracle` binary: argument parsing and glue only (see `src/cli/`).
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

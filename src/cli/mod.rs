@@ -1,0 +1,46 @@
+//! Command-line glue: one module per subcommand, each parsing its arguments with clap and
+//! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
+
+mod args;
+mod eval;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "phong-oracle",
+    version,
+    about = "What a local-illumination renderer should have drawn."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
+    Eval(eval::Args),
+}
+
+/// The verdict of a command that ran to the end.
+pub(crate) enum Outcome {
+    Pass,
+    Fail,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Eval(a) => eval::run(a),
+    };
+    match result {
+        Ok(Outcome::Pass) => ExitCode::SUCCESS,
+        Ok(Outcome::Fail) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
