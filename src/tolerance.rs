@@ -38,3 +38,35 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 // ---- grading ----------------------------------------------------------------------------------
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------
+
+// ---- hand calculations (tutorial-style numeric answers) -----------------------------------------
+
+/// Half a unit in the third decimal: the rounding of a value written to three decimals (linear).
+pub const THREE_DECIMALS: f64 = 5e-4;
+
+/// How far a hand-computed `scale * x^n` may be from the exact value when the base x was rounded
+/// to three decimals before the power and the result rounded to three decimals after it.
+///
+/// Derivation: first-order propagation, d(x^n)/dx = n x^(n-1), so rounding x by at most
+/// [`THREE_DECIMALS`] moves `scale * x^n` by at most `scale * n * x^(n-1) * THREE_DECIMALS`
+/// (x^(n-1) evaluated at x + THREE_DECIMALS to cover the second-order term for x < 1); rounding the
+/// result adds another [`THREE_DECIMALS`].
+pub fn three_decimal_power_bound(scale: f64, x: f64, n: f64) -> f64 {
+    let x_hi = (x.abs() + THREE_DECIMALS).min(1.0);
+    let slope = if n >= 1.0 {
+        n * x_hi.powf(n - 1.0)
+    } else {
+        n / x.abs().max(THREE_DECIMALS).powf(1.0 - n)
+    };
+    scale * slope * THREE_DECIMALS + THREE_DECIMALS
+}
+
+/// Rigid motions (rotation + translation) of a whole configuration change the illumination only by
+/// round-off, relative to the value plus the scale of the terms (linear).
+///
+/// Derivation: rotating a vector costs 9 mul + 6 add per component (a few ulps of the vector's
+/// length, relative), translating costs one add per component but loses up to |t| / |P - light|
+/// relative precision in the difference vectors (catastrophic cancellation). The property tests keep
+/// |t| <= 100 and distances >= 0.1, a factor 1e3 on ~64 ops of [`ILLUMINATION_REL`], then (1 + n)
+/// for the exponent: bound = ILLUMINATION_REL * 1e3 * (1 + n) * scale.
+pub const RIGID_MOTION_REL: f64 = ILLUMINATION_REL * 1e3;

@@ -25,6 +25,7 @@ enum Command {
 }
 
 /// The verdict of a command that ran to the end.
+#[allow(dead_code)] // `Fail` is used by the comparing commands (diff, grade, report).
 pub(crate) enum Outcome {
     Pass,
     Fail,
