@@ -202,6 +202,18 @@ def main(argv=None):
                "mean_abs_8bit_codes": float(d.mean() * 255) if d.size else None,
                "p99_abs": float(np.percentile(d, 99)) if d.size else None,
                "mean_abs_if": flips}
+        dpath = Path(path[:-4] + ".depth.exr")
+        if dpath.exists():
+            od = read_exr(dpath).astype(np.float64)
+            both = cov & (od > 0)
+            row["depth_max_rel_err"] = float((np.abs(od - depth) / depth)[both].max()) if both.any() else None
+        var_path = Path(path[:-4] + ".var.exr")
+        if var_path.exists():
+            var = read_exr(var_path).astype(np.float64)[..., :3]
+            z = (other[..., :3] - img[..., :3]) / np.sqrt(np.maximum(var, 1e-20))
+            zm = np.abs(z)[m]
+            row["interior_abs_z"] = {"median": float(np.median(zm)), "p99": float(np.percentile(zm, 99)),
+                                     "max": float(zm.max())} if zm.size else None
         if other.shape[2] == 4:
             row["alpha_mismatch_pixels"] = int(((other[..., 3] > 0.5) != cov).sum())
         report["comparisons"].append(row)
