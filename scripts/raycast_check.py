@@ -72,41 +72,15 @@ def any_hit(origs, dirs, maxt, tris):
     return blocked
 
 
-def render(scene):
-    cam = scene.camera
-    h, w = cam.height, cam.width
-    dirs = ndc_to_raster_rays(cam).reshape(-1, 3)
-    tris = np.concatenate([o.corners for o in scene.objects])
-    nrm = np.concatenate([o.normals for o in scene.objects])
-    fn = np.concatenate([o.face_normals for o in scene.objects])
-    mats = [o.material for o in scene.objects for _ in range(len(o.corners))]
-    t, ti, u, v = intersect(cam.eye, dirs, tris)
-    _, _, f = cam.basis()
-    depth = t * (dirs @ f)                      # view-space depth (distance along -Z)
-    hit = (ti >= 0) & (depth >= cam.near) & (depth <= cam.far)
-    img = np.zeros((h * w, 4))
-    img[:, :3] = scene.background
-    raw_max = 0.0
-    shadowed = 0
-    idx = np.nonzero(hit)[0]
-    P = cam.eye + dirs[idx] * t[idx, None]
-    k = ti[idx]
-    b0 = (1 - u[idx] - v[idx])[:, None]
-    N = b0 * nrm[k, 0] + u[idx, None] * nrm[k, 1] + v[idx, None] * nrm[k, 2]
-    ln = np.linalg.norm(N, axis=1, keepdims=True)
-    N = np.where(ln > 0, N / np.where(ln > 0, ln, 1), fn[k])
-    V = cam.eye - P
+def shade(scene, P, N, Ka, Kd, Ks, ns, tris=None, shadows=False):
+    """SPEC 4 at points P (M,3) with unit normals N. Returns (I clamped per SPEC, max before the
+    clamp, per-point largest contribution a shadow ray would remove (when shadows=True))."""
+    V = scene.camera.eye - P
     V /= np.linalg.norm(V, axis=1, keepdims=True)
     if scene.two_sided:
         N = np.where(np.sum(N * V, 1, keepdims=True) < 0, -N, N)
-    Ka = np.array([mats[j].Ka for j in k])
-    Kd = np.array([mats[j].Kd for j in k])
-    Ks = np.array([mats[j].Ks for j in k])
-    ns = np.array([mats[j].n for j in k])[:, None]
     I = Ka * scene.ambient
-    lit_any = np.zeros(len(idx), bool)
-    shadow_any = np.zeros(len(idx), bool)
-    shadow_loss = np.zeros(len(idx))
+    shadow_loss = np.zeros(len(P))
     for light in scene.lights:
         if light.kind == "point":
             Lv = light.position - P
@@ -132,17 +106,74 @@ def render(scene):
         spec = np.where(x > 0, np.maximum(x, 1e-300) ** ns, 0.0)
         contrib = att * light.intensity * (Kd * np.maximum(0, NL) + Ks * spec * (NL > 0))
         I = I + contrib
-        lit = (NL[:, 0] > 0) & (contrib.max(1) > 1e-3)
-        lit_any |= lit
-        blocked = any_hit(P + L * EPS_SHADOW, np.ascontiguousarray(L), maxt, tris)
-        shadow_any |= lit & blocked
-        shadow_loss = np.maximum(shadow_loss, np.where(blocked, contrib.max(1), 0.0))
+        if shadows:
+            lit = (NL[:, 0] > 0) & (contrib.max(1) > 1e-3)
+            blocked = any_hit(P + L * EPS_SHADOW, np.ascontiguousarray(L), maxt, tris)
+            shadow_loss = np.maximum(shadow_loss, np.where(lit & blocked, contrib.max(1), 0.0))
     raw_max = float(I.max()) if len(I) else 0.0
     if scene.clamp:
         I = np.clip(I, 0, 1)
+    return I, raw_max, shadow_loss
+
+
+def render_supersampled(scene, k):
+    """Mean of k x k stratified sub-pixel samples (RGBA, alpha = covered fraction): the box
+    filtered pixel that Mitsuba estimates."""
+    acc = None
+    for j in range(k):
+        for i in range(k):
+            img, _, _, _ = render(scene, ((i + 0.5) / k, (j + 0.5) / k))
+            acc = img if acc is None else acc + img
+    return acc / (k * k)
+
+
+def render(scene, offset=(0.5, 0.5)):
+    cam = scene.camera
+    h, w = cam.height, cam.width
+    dirs = ndc_to_raster_rays(cam, offset).reshape(-1, 3)
+    tris = np.concatenate([o.corners for o in scene.objects])
+    nrm = np.concatenate([o.normals for o in scene.objects])
+    fn = np.concatenate([o.face_normals for o in scene.objects])
+    mats = [o.material for o in scene.objects for _ in range(len(o.corners))]
+    t, ti, u, v = intersect(cam.eye, dirs, tris)
+    _, _, f = cam.basis()
+    depth = t * (dirs @ f)                      # view-space depth (distance along -Z)
+    hit = (ti >= 0) & (depth >= cam.near) & (depth <= cam.far)
+    img = np.zeros((h * w, 4))
+    img[:, :3] = scene.background
+    raw_max = 0.0
+    shadowed = 0
+    idx = np.nonzero(hit)[0]
+    P = cam.eye + dirs[idx] * t[idx, None]
+    k = ti[idx]
+    b0 = (1 - u[idx] - v[idx])[:, None]
+    N = b0 * nrm[k, 0] + u[idx, None] * nrm[k, 1] + v[idx, None] * nrm[k, 2]
+    ln = np.linalg.norm(N, axis=1, keepdims=True)
+    N = np.where(ln > 0, N / np.where(ln > 0, ln, 1), fn[k])
+    Ka = np.array([mats[j].Ka for j in k])
+    Kd = np.array([mats[j].Kd for j in k])
+    Ks = np.array([mats[j].Ks for j in k])
+    ns = np.array([mats[j].n for j in k])[:, None]
+    # the SPEC 4 evaluation used by each shading mode
+    I, raw_max, shadow_loss = shade(scene, P, N, Ka, Kd, Ks, ns, tris, shadows=True)
+    modes = np.array([o.shading for o in scene.objects for _ in range(len(o.corners))])[k]
+    unit = lambda a: a / np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-300)
+    g = modes == "gouraud"
+    if g.any():
+        cols = [shade(scene, tris[k[g], c], unit(nrm[k[g], c]), Ka[g], Kd[g], Ks[g], ns[g])[0]
+                for c in range(3)]
+        # world-space barycentrics of the ray hit = perspective-correct interpolation
+        I[g] = b0[g] * cols[0] + u[idx][g, None] * cols[1] + v[idx][g, None] * cols[2]
+    fl = modes == "flat"
+    if fl.any():
+        if scene.flat_color == "centroid":
+            Pf, Nf = tris[k[fl]].mean(axis=1), fn[k[fl]]
+        else:                                   # GL_FLAT: the last vertex with its normal
+            Pf, Nf = tris[k[fl], 2], unit(nrm[k[fl], 2])
+        I[fl] = shade(scene, Pf, Nf, Ka[fl], Kd[fl], Ks[fl], ns[fl])[0]
     img[idx, :3] = I
     img[idx, 3] = 1.0
-    shadowed = int(shadow_any.sum())
+    shadowed = int((shadow_loss > 0).sum())
     loss = float(shadow_loss.max()) if len(idx) else 0.0
     mask = np.zeros(h * w, bool)
     mask[idx] = shadow_loss > 0
@@ -173,14 +204,27 @@ def main(argv=None):
     ap.add_argument("--erode", type=int, default=1)
     ap.add_argument("--exclude-shadowed", action="store_true",
                     help="leave out pixels that a shadow ray would darken (Mitsuba traces shadows)")
+    ap.add_argument("--shadow-mask", help="write an 8-bit PNG: 255 where a shadow ray would "
+                    "darken a lit pixel (where Mitsuba, which traces shadows, departs from SPEC)")
+    ap.add_argument("--supersample", type=int, default=1, metavar="K",
+                    help="compare against the mean of K x K stratified samples per pixel (the "
+                         "box-filtered pixel Mitsuba estimates) instead of the centre sample")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     scene = load_scene(a.scene)
     img, depth, shadow_mask, info = render(scene)
+    if a.shadow_mask:
+        from PIL import Image
+        # dilated by one pixel: Mitsuba's pixel is its whole square, the mask is from centres
+        grown = ~interior(~shadow_mask, 1)
+        Image.fromarray((grown * 255).astype(np.uint8), mode="L").save(a.shadow_mask)
     if a.output:
         write_exr(a.output, img)
         write_exr(Path(a.output).with_suffix(".depth.exr"), depth)
-    report = {"scene": a.scene, **info, "comparisons": []}
+    if a.supersample > 1:
+        ss = render_supersampled(scene, a.supersample)
+        img = np.concatenate([ss[..., :3], (ss[..., 3:] > 0.999).astype(float)], -1)
+    report = {"scene": a.scene, **info, "supersample": a.supersample, "comparisons": []}
     cov = img[..., 3] > 0
     for path in a.compare:
         other = read_exr(path)
@@ -189,7 +233,7 @@ def main(argv=None):
             m &= other[..., 3] > 0.999
         m = interior(m, a.erode)
         if a.exclude_shadowed:
-            m &= ~shadow_mask
+            m &= interior(~shadow_mask, 1)      # the mask dilated by one pixel
         d = np.abs(other[..., :3].astype(np.float64) - img[..., :3])[m]
         # orientation: the same image mirrored or flipped must be clearly worse
         flips = {}
@@ -206,7 +250,8 @@ def main(argv=None):
         if dpath.exists():
             od = read_exr(dpath).astype(np.float64)
             both = cov & (od > 0)
-            row["depth_max_rel_err"] = float((np.abs(od - depth) / depth)[both].max()) if both.any() else None
+            rel = np.abs(od - depth)[both] / depth[both]
+            row["depth_max_rel_err"] = float(rel.max()) if rel.size else None
         var_path = Path(path[:-4] + ".var.exr")
         if var_path.exists():
             var = read_exr(var_path).astype(np.float64)[..., :3]

@@ -272,6 +272,7 @@ def main(argv=None):
             "image": out.name, "variance_image": var_path.name,
             "spp": a.spp, "seed": a.seed, "renders": len(groups),
             "lights_rendered_separately": not a.all_lights_at_once,
+            "film": "hdrfilm, RGBA float32", "msaa": "n/a (Monte Carlo pixel integral)",
             "integrator": "xr_rgb_moment(direct, emitter_samples=1, bsdf_samples=0): per-channel RGB moments (Mitsuba's moment integrator squares XYZ)",
             "sampler": "independent", "rfilter": "box",
             "pixel": "box-filtered pixel integral (uniform positions in [x, x+1) x [y, y+1))",

@@ -283,13 +283,13 @@ def load_scene(path: str | Path) -> Scene:
     return scene
 
 
-def ndc_to_raster_rays(cam: Camera):
-    """Per-pixel world-space ray directions through pixel centres (SPEC 2), shape (H, W, 3),
-    unit length. Perspective cameras only."""
+def ndc_to_raster_rays(cam: Camera, offset=(0.5, 0.5)):
+    """Per-pixel world-space ray directions through raster (x + ox, y + oy) (SPEC 2: the pixel
+    centre for the default offset), shape (H, W, 3), unit length. Perspective cameras only."""
     w, h = cam.width, cam.height
     s, u, f = cam.basis()
-    xr = np.arange(w) + 0.5
-    yr = np.arange(h) + 0.5
+    xr = np.arange(w) + offset[0]
+    yr = np.arange(h) + offset[1]
     xn = xr / w * 2 - 1
     yn = 1 - yr / h * 2
     t = math.tan(math.radians(cam.fov_y_deg) / 2)
