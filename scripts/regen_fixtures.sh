@@ -38,4 +38,4 @@ for s in $MITSUBA_SCENES; do
     $PY scripts/raycast_check.py "fixtures/scenes/$s.toml" \
         --shadow-mask "fixtures/mitsuba/$s.shadowmask.png" > /dev/null
 done
-echo "regen_fixtures: done; check with scripts/check_fixtures.sh" >&2
+echo "regen_fixtures: done; check with .venv/bin/python scripts/check_fixtures.py" >&2
