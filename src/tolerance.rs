@@ -70,3 +70,14 @@ pub fn three_decimal_power_bound(scale: f64, x: f64, n: f64) -> f64 {
 /// |t| <= 100 and distances >= 0.1, a factor 1e3 on ~64 ops of [`ILLUMINATION_REL`], then (1 + n)
 /// for the exponent: bound = ILLUMINATION_REL * 1e3 * (1 + n) * scale.
 pub const RIGID_MOTION_REL: f64 = ILLUMINATION_REL * 1e3;
+
+/// How far a dot product of two unit vectors moves when a student rounds both vectors' components
+/// to three decimals (linear, unitless).
+///
+/// Derivation: |d(a.b)| <= sum_i |da_i| |b_i| + |a_i| |db_i| <= THREE_DECIMALS (|a|_1 + |b|_1), and
+/// |v|_1 <= sqrt(3) for a unit vector: 2 sqrt(3) * 5e-4 = 1.73e-3.
+pub const HAND_DOT: f64 = 2.0 * 1.732_050_807_568_877_2 * THREE_DECIMALS;
+
+/// Roundings a hand calculation applies along one term's chain (the dot product, the power, the
+/// product with the coefficients, the printed result), each worth [`THREE_DECIMALS`].
+pub const HAND_ROUNDINGS: f64 = 3.0;

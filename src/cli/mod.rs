@@ -3,6 +3,7 @@
 
 mod args;
 mod eval;
+mod grade;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
     Eval(eval::Args),
+    /// Grade student work: numeric answers, images, BSP orders, whole classes.
+    Grade(grade::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -35,6 +38,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
+        Command::Grade(a) => grade::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,

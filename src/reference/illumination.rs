@@ -54,6 +54,13 @@ pub struct LightTerms {
     pub diffuse: DVec3,
     /// att Ii Ks spec [N.L > 0].
     pub specular: DVec3,
+    /// N.L (unclamped; 0 when the light has no direction at P).
+    pub n_dot_l: f64,
+    /// The base of the specular power (R.V, N.H or L.V) after clamping to [0, 1]; 0 when there is
+    /// no specular term.
+    pub spec_base: f64,
+    /// att Ii: the light's intensity arriving at P.
+    pub incident: DVec3,
 }
 
 /// The full breakdown at a point: what `eval` prints.
@@ -201,6 +208,7 @@ impl<'a> Lighting<'a> {
             ii * m.kd * n_dot_l.max(0.0)
         };
         let gated = n_dot_l > 0.0 || dev.has(Deviation::SpecularNotGated);
+        let mut spec_base = 0.0;
         let specular = match v {
             Some(v) if gated && !dev.has(Deviation::MissingSpecular) => {
                 let base = if dev.has(Deviation::LvInsteadOfRv) {
@@ -211,11 +219,18 @@ impl<'a> Lighting<'a> {
                         SpecularModel::Blinn => (l + v).try_normalize().map(|h| n.dot(h)),
                     }
                 };
+                spec_base = base.unwrap_or(0.0).clamp(0.0, 1.0);
                 ii * m.ks * clamped_pow(base.unwrap_or(0.0), m.n)
             }
             _ => DVec3::ZERO,
         };
-        LightTerms { diffuse, specular }
+        LightTerms {
+            diffuse,
+            specular,
+            n_dot_l,
+            spec_base,
+            incident: ii,
+        }
     }
 }
 

@@ -22,10 +22,12 @@ pub struct SurfacePoint {
     /// The shading normal: the face normal for flat shading, the renormalised interpolated vertex
     /// normal for Gouraud and Phong (falling back to the face normal where that is zero).
     pub normal: DVec3,
+    /// Barycentric weights of the closest point of the triangle, for t.p[0], t.p[1], t.p[2].
+    pub weights: [f64; 3],
 }
 
 /// The nearest point of triangle `t` to `p`, as barycentric weights (w0, w1, w2) of t.p.
-fn closest_barycentric(t: &Triangle, p: DVec3) -> Option<[f64; 3]> {
+pub fn closest_barycentric(t: &Triangle, p: DVec3) -> Option<[f64; 3]> {
     let [a, b, c] = t.p;
     let n = t.cross();
     let area2 = n.length_squared();
@@ -75,7 +77,9 @@ pub fn surface_at(scene: &Scene, p: DVec3) -> Result<SurfacePoint, Option<f64>> 
         let q = t.p[0] * w[0] + t.p[1] * w[1] + t.p[2] * w[2];
         let distance = (q - p).length();
         if distance <= ON_SURFACE_TOL {
-            let face = t.face_normal().expect("non-degenerate: barycentrics exist");
+            let Some(face) = t.face_normal() else {
+                continue;
+            };
             let normal = match t.shading {
                 Shading::Flat => face,
                 Shading::Gouraud | Shading::Phong => {
@@ -88,6 +92,7 @@ pub fn surface_at(scene: &Scene, p: DVec3) -> Result<SurfacePoint, Option<f64>> 
                 triangle: i,
                 distance,
                 normal,
+                weights: w,
             });
         }
         nearest = Some(nearest.map_or(distance, |d: f64| d.min(distance)));
