@@ -81,3 +81,12 @@ pub const HAND_DOT: f64 = 2.0 * 1.732_050_807_568_877_2 * THREE_DECIMALS;
 /// Roundings a hand calculation applies along one term's chain (the dot product, the power, the
 /// product with the coefficients, the printed result), each worth [`THREE_DECIMALS`].
 pub const HAND_ROUNDINGS: f64 = 3.0;
+
+/// Absolute error of one f64 illumination term, in units of the term's scale att Ii K (linear).
+///
+/// Near a degenerate spot a term's *relative* error is unbounded (N.L = 1e-12 computed from
+/// vectors of length 1 carries an absolute round-off of ~1e-16, i.e. 1e-4 relative), so the stable
+/// statement is absolute: every dot product of unit vectors is within ILLUMINATION_REL of the exact
+/// one, and x^n moves by at most n x^(n-1) dx <= n dx. Bound per term:
+/// `ILLUMINATION_REL * (1 + n) * att * Ii * K`.
+pub const ILLUMINATION_TERM_ABS: f64 = ILLUMINATION_REL;

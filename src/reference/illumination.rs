@@ -177,10 +177,13 @@ impl<'a> Lighting<'a> {
                 ..
             } => {
                 let d = position - p;
-                let dist = d.length();
-                if dist == 0.0 {
+                // |d| without squaring d's components first: d = 1e-300 must not underflow to 0.
+                let scale = d.abs().max_element();
+                if scale == 0.0 {
                     return LightTerms::default();
                 }
+                let unit_ish = d / scale;
+                let dist = scale * unit_ish.length();
                 let att = match attenuation {
                     Some([kc, kl, kq]) => 1.0 / (kc + kl * dist + kq * dist * dist),
                     None => 1.0,
@@ -189,7 +192,7 @@ impl<'a> Lighting<'a> {
                     // kc = kl = 0 and d^2 underflowed: as degenerate as d = 0.
                     return LightTerms::default();
                 }
-                (d / dist, att)
+                (unit_ish / unit_ish.length(), att)
             }
             Light::Directional { direction, .. } => (-direction, 1.0),
         };

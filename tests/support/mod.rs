@@ -1,0 +1,2 @@
+//! Test support shared by several integration tests.
+pub mod dd;
