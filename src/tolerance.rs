@@ -35,6 +35,61 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 
 // ---- image comparison -------------------------------------------------------------------------
 
+/// Default `--fail` threshold, linear: half an 8-bit code of the linear encoding, plus storage.
+///
+/// Derivation: a linear PNG stores round(255 v), so a pixel read back from it is within 0.5/255 of
+/// the value that was encoded (exactly 0.5/255 at a rounding tie). An EXR stores f32(v), within
+/// U32 |v| <= U32 of v for v in [0, 1]. Decoding (code / 255) and the difference are two f64
+/// operations on values <= 1: gamma(4) covers them with room. So the same image written once as
+/// an 8-bit linear PNG and once as an EXR differs by at most 0.5/255 + U32 + gamma(4) per channel
+/// (1.9608e-3), and any difference beyond that changes at least one 8-bit code: it is visible in
+/// every 8-bit output. Below it, two renders are indistinguishable on an 8-bit display.
+pub const DIFF_FAIL_LINEAR_PNG: f64 = 0.5 / 255.0 + U32 + gamma(4, U64);
+
+/// `--fail` default when a side is an 8-bit sRGB PNG, linear: the largest half-code of the sRGB
+/// curve, plus storage.
+///
+/// Derivation: an sRGB PNG stores round(255 srgb(v)); reading it back gives srgb^-1(c / 255), and
+/// v lies in [srgb^-1((c - 0.5)/255), srgb^-1((c + 0.5)/255)). The curve is convex, so the widest
+/// half-interval is the top one: 1 - srgb^-1(254.5 / 255) = 4.454_750_3e-3 (computed by the test
+/// `compare::tests::srgb_half_code_is_the_widest`, rounded up here at the 7th digit). Add U32 for an EXR on
+/// the other side and gamma(8) for the powf and the difference. The price: in the darks an sRGB
+/// code is finer (0.5/255/12.92 = 1.5e-4 at code 0), and this single threshold is looser there.
+pub const DIFF_FAIL_SRGB_PNG: f64 = 4.454_751e-3 + U32 + gamma(8, U64);
+
+/// Coverage (alpha) tolerance, linear [0, 1]: alpha is never sRGB-encoded, so one 8-bit half
+/// code plus storage, as [`DIFF_FAIL_LINEAR_PNG`]. A pixel whose coverage differs by more is a
+/// coverage mismatch; a pixel with alpha above it counts as covered.
+pub const COVERAGE_TOL: f64 = DIFF_FAIL_LINEAR_PNG;
+
+/// Smallest variance (linear^2) the Z-test divides by.
+///
+/// Derivation: a deterministic pixel (variance 0, e.g. the background) must still be allowed the
+/// storage round-off of two f32 EXRs of a value <= 1, |difference| <= 2 U32. Flooring the
+/// variance at (2 U32)^2 puts that difference at |z| <= 1, far inside any Sidak-corrected critical
+/// value (|z| > 4 for images of more than 100 pixels at alpha = 0.01), while a real difference of
+/// one 8-bit code (3.9e-3) is still z = 3.3e4 and is rejected.
+pub const ZTEST_VARIANCE_FLOOR: f64 = (2.0 * U32) * (2.0 * U32);
+
+/// Fraction of the per-channel Z-tests that must accept for the image to pass: Mitsuba 3's render
+/// tests' rule (`count_nonzero(success) / 3 >= 0.9975 * pixel_count`). Not a round-off bound but
+/// a policy: with the Sidak-corrected level, an unbiased image rejects a fraction of about
+/// alpha / N of its tests (1.3e-5 for 768 tests), so 0.25 % leaves room for a few outliers (a
+/// firefly, a variance estimate that is itself noisy) while a bias of a few standard errors
+/// rejects several percent.
+pub const ZTEST_PASS_FRACTION: f64 = 0.9975;
+
+/// Agreement of this crate's FLIP (the nv-flip crate, C++ FLIP, f32) with the flip-evaluator
+/// PyPI package on the provenance fixture `fixtures/diff/flip_pair.toml`, in FLIP units [0, 1].
+///
+/// Derivation: both run the same f32 algorithm; the mean over the 768 pixels of the fixture is
+/// accumulated in f64 here and in f32 / f64 there. Per-pixel FLIP values come out of ~40 f32
+/// operations after spatial filters of ~ (2 r + 1)^2 taps (r = 3 spread of the CSF at 67 ppd:
+/// ~50 taps, summed), i.e. gamma(100, U32) = 6e-6 relative; the mean's own summation of 768 f32
+/// values adds gamma(768, U32) = 4.6e-5 relative. FLIP <= 1, so 1e-4 absolute bounds the sum of
+/// both with a factor 2 to spare.
+pub const FLIP_FIXTURE_TOL: f64 = 1e-4;
+
 // ---- grading ----------------------------------------------------------------------------------
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------
