@@ -90,6 +90,15 @@ pub const ZTEST_PASS_FRACTION: f64 = 0.9975;
 /// both with a factor 2 to spare.
 pub const FLIP_FIXTURE_TOL: f64 = 1e-4;
 
+/// Relative error of a metric (mean, RMS, PSNR) computed from a few
+/// exactly representable values.
+///
+/// Derivation: the hand-made test images use dyadic values (k / 16, 1 / 2...), so every
+/// difference, square and sum of a few dozen of them is exact in f64; what remains is one
+/// division by the pixel count, one sqrt or log10 (libm: < 1 ulp, counted as 2 roundings) and one
+/// scaling: 5 roundings, gamma(5) = 5.6e-16 relative.
+pub const METRIC_REL: f64 = gamma(5, U64);
+
 // ---- grading ----------------------------------------------------------------------------------
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------

@@ -2,6 +2,7 @@
 //! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
 
 mod args;
+mod diff;
 mod eval;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
     Eval(eval::Args),
+    /// Compare two images (EXR/PNG): error statistics, FLIP, edge tolerance, Z-test; idiff-style gates.
+    Diff(diff::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
+        Command::Diff(a) => diff::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,

@@ -156,7 +156,7 @@ pub enum CompareError {
         channel: &'static str,
         message: String,
     },
-    #[error("{0}")]
+    #[error(transparent)]
     Image(#[from] crate::image_io::ImageError),
 }
 
