@@ -47,12 +47,12 @@ fn best_match(
     let mut best: Option<f64> = None;
     for yy in y0..=y1 {
         for xx in x0..=x1 {
-            if let Some(e) = rule.error(other.get(xx, yy), p) {
-                if best.is_none_or(|b| e < b) {
-                    best = Some(e);
-                    if e == 0.0 {
-                        return best;
-                    }
+            if let Some(e) = rule.error(other.get(xx, yy), p)
+                && best.is_none_or(|b| e < b)
+            {
+                best = Some(e);
+                if e == 0.0 {
+                    return best;
                 }
             }
         }
