@@ -80,15 +80,17 @@ pub const ZTEST_VARIANCE_FLOOR: f64 = (2.0 * U32) * (2.0 * U32);
 pub const ZTEST_PASS_FRACTION: f64 = 0.9975;
 
 /// Agreement of this crate's FLIP (the nv-flip crate, C++ FLIP, f32) with the flip-evaluator
-/// PyPI package on the provenance fixture `fixtures/diff/flip_pair.toml`, in FLIP units [0, 1].
+/// PyPI package's reported mean on the provenance fixture `fixtures/diff/flip_pair.toml`, in FLIP
+/// units ([0, 1], so absolute = relative to 1).
 ///
-/// Derivation: both run the same f32 algorithm; the mean over the 768 pixels of the fixture is
-/// accumulated in f64 here and in f32 / f64 there. Per-pixel FLIP values come out of ~40 f32
-/// operations after spatial filters of ~ (2 r + 1)^2 taps (r = 3 spread of the CSF at 67 ppd:
-/// ~50 taps, summed), i.e. gamma(100, U32) = 6e-6 relative; the mean's own summation of 768 f32
-/// values adds gamma(768, U32) = 4.6e-5 relative. FLIP <= 1, so 1e-4 absolute bounds the sum of
-/// both with a factor 2 to spare.
-pub const FLIP_FIXTURE_TOL: f64 = 1e-4;
+/// Derivation: both run the same C++ FLIP in f32, but built by different compilers, which may
+/// contract multiply-adds differently: a per-pixel value comes out of ~100 f32 operations (colour
+/// transforms, spatial filters of ~50 taps, HyAB, feature terms), gamma(100, U32) = 6e-6. The
+/// package reports the mean as an f32, which if summed naively over the fixture's 768 pixels
+/// adds gamma(768, U32) relative, with the mean <= 1. Total gamma(868, U32) = 5.2e-5.
+/// Measured (2026-12-13): our f64 mean equals the f64 mean of the package's error map exactly,
+/// and differs from its f32 headline mean by 3.5e-8.
+pub const FLIP_FIXTURE_TOL: f64 = gamma(868, U32);
 
 /// Relative error of a metric (mean, RMS, PSNR) computed from a few
 /// exactly representable values.

@@ -550,6 +550,7 @@ fn flip_matches_flip_evaluator_on_the_fixture_pair() {
         reference: String,
         test: String,
         mean: f64,
+        mean_of_map_f64: f64,
     }
     let text = std::fs::read_to_string(fixture("flip_pair.toml")).unwrap();
     let f: Fixture = toml::from_str(&text).unwrap();
@@ -565,6 +566,13 @@ fn flip_matches_flip_evaluator_on_the_fixture_pair() {
         d <= FLIP_FIXTURE_TOL,
         "FLIP mean: flip-evaluator {}, ours {ours}, difference {d:e}, bound {FLIP_FIXTURE_TOL:e}",
         f.mean
+    );
+    // The package's error map averaged in f64 (same accumulation as ours).
+    let d = (ours - f.mean_of_map_f64).abs();
+    assert!(
+        d <= FLIP_FIXTURE_TOL,
+        "FLIP mean: flip-evaluator's map in f64 {}, ours {ours}, difference {d:e}, bound {FLIP_FIXTURE_TOL:e}",
+        f.mean_of_map_f64
     );
     // Deliberately wrong: the test image upside down is a different pair with a different FLIP.
     let wrong = diff(&a, &b.flipped_y(), &opts).unwrap().flip_mean.unwrap();

@@ -15,7 +15,8 @@ pub const PERCENTILES: [f64; 4] = [50.0, 90.0, 95.0, 99.0];
 /// Channel names, in pixel order.
 pub const CHANNELS: [&str; 4] = ["R", "G", "B", "A"];
 
-/// The largest error and where it is.
+/// The largest error and where it is. When no pixel's colour was compared (every pixel masked
+/// out or differing in coverage) it is 0 at (0, 0), channel R: check `compared_pixels`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MaxError {
     /// |reference - test|, linear.
