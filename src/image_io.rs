@@ -163,9 +163,9 @@ pub fn read(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
 }
 
 fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
-    let bytes = std::fs::read(path).map_err(|source| ImageError::Read {
+    let bytes = std::fs::read(path).map_err(|error| ImageError::Read {
         path: path.into(),
-        source,
+        error,
     })?;
     let img =
         image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
@@ -193,10 +193,10 @@ fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
 
 fn read_exr(path: &Path) -> Result<Image, ImageError> {
     use exr::prelude::read_first_flat_layer_from_file;
-    if let Err(source) = std::fs::metadata(path) {
+    if let Err(error) = std::fs::metadata(path) {
         return Err(ImageError::Read {
             path: path.into(),
-            source,
+            error,
         });
     }
     let image = read_first_flat_layer_from_file(path).map_err(|e| ImageError::Decode {

@@ -2,6 +2,7 @@
 //! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
 
 mod args;
+mod diff;
 mod eval;
 mod grade;
 
@@ -25,10 +26,11 @@ enum Command {
     Eval(eval::Args),
     /// Grade student work: numeric answers, images, BSP orders, whole classes.
     Grade(grade::Args),
+    /// Compare two images (EXR/PNG): error statistics, FLIP, edge tolerance, Z-test; idiff-style gates.
+    Diff(diff::Args),
 }
 
 /// The verdict of a command that ran to the end.
-#[allow(dead_code)] // `Fail` is used by the comparing commands (diff, grade, report).
 pub(crate) enum Outcome {
     Pass,
     Fail,
@@ -39,6 +41,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
         Command::Grade(a) => grade::run(a),
+        Command::Diff(a) => diff::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
