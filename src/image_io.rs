@@ -70,10 +70,11 @@ impl Image {
 /// What can go wrong reading or writing an image; always names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
-    #[error("{path}: cannot read: {source}")]
+    // The I/O error is part of the message, not a `source`, so `{:#}` does not print it twice.
+    #[error("{path}: cannot read: {error}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: not a valid {format} file: {message}")]
     Decode {
