@@ -29,6 +29,14 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 
 // ---- reference renderer ---------------------------------------------------------------------
 
+/// Shewchuk's error bound for the floating-point filter of the orientation predicate
+/// (`ccwerrboundA`, "Adaptive Precision Floating-Point Arithmetic and Fast Robust Geometric
+/// Predicates", 1997): if |det| > (3 + 16 u) u (|left| + |right|), with det = left - right
+/// computed in f64 from the two products of coordinate differences, the sign of det is exact.
+/// Unitless (relative to the magnitude of the products). Not a tolerance on a result: below it
+/// the predicate switches to exact arithmetic, so coverage stays exact.
+pub const ORIENT2D_FILTER: f64 = (3.0 + 16.0 * U64) * U64;
+
 // ---- BSP ------------------------------------------------------------------------------------
 
 // ---- fast path --------------------------------------------------------------------------------

@@ -3,9 +3,15 @@
 //! Depends on [`crate::scene`] only; never on [`crate::fast`], so that a bug in the fast path
 //! cannot hide in both.
 
+pub mod camera;
+pub mod clip;
+pub mod coverage;
 pub mod deviation;
 pub mod illumination;
 pub mod point;
+pub mod render;
+pub mod shading;
 
 pub use deviation::{Deviation, Deviations};
 pub use illumination::{Breakdown, LightTerms, Lighting, Model};
+pub use render::{RenderOptions, render, render_painter};
