@@ -3,6 +3,7 @@
 
 mod args;
 mod eval;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
     Eval(eval::Args),
+    /// Render a scene to an EXR (linear f32, alpha = coverage) or PNG image.
+    Render(render::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
