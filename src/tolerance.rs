@@ -37,6 +37,25 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 /// the predicate switches to exact arithmetic, so coverage stays exact.
 pub const ORIENT2D_FILTER: f64 = (3.0 + 16.0 * U64) * U64;
 
+/// Error of the world position of a rendered sample's surface point, relative to the scene
+/// extent ([`crate::scene::Scene::extent`]), against the exact intersection of the sample's ray.
+///
+/// Derivation: the ray (raster -> NDC -> world, ~10 operations on coordinates bounded by the
+/// extent) and Moller-Trumbore (two cross products, three dot products, a division: ~30) and
+/// the barycentric weighted sum (~8) make ~48 roundings, each relative to the extent; an
+/// independent closed-form computation in a test carries as many again. gamma(128) covers both
+/// with margin: 1.4e-14. Units: world length / extent. Valid for rays meeting the plane at a
+/// non-grazing angle (the test scenes keep |cos| >= 0.1; the error grows as 1 / |cos|, which is
+/// applied by the caller).
+pub const RAY_HIT_REL: f64 = gamma(128, U64);
+
+/// Relative error of one shaded sample (linear radiance), beyond the position error above:
+/// [`ILLUMINATION_REL`]'s 64 operations plus interpolation of the normal or of the Gouraud
+/// colours (5 per component) and renormalisation (~10): gamma(96) = 1.1e-14. Units: relative to
+/// the value (linear [0, 1]). Callers multiply by (1 + n) for the specular exponent, as for
+/// [`ILLUMINATION_REL`].
+pub const SHADED_SAMPLE_REL: f64 = gamma(96, U64);
+
 // ---- BSP ------------------------------------------------------------------------------------
 
 // ---- fast path --------------------------------------------------------------------------------
