@@ -10,7 +10,9 @@ fn bin() -> Command {
 }
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/scenes")
+        .join(name)
 }
 
 fn run(args: &[&str]) -> Output {
@@ -47,7 +49,13 @@ fn renders_exr_and_png_and_reports_json() {
     let scene = fixture("cube_two_lights.toml");
     let exr = dir.path().join("cube.exr");
     let png = dir.path().join("cube.png");
-    let o = run(&["render", scene.to_str().unwrap(), "-o", exr.to_str().unwrap(), "--json"]);
+    let o = run(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        exr.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(j["width"], 128);
@@ -81,7 +89,15 @@ fn help_lists_the_options() {
     let o = run(&["render", "--help"]);
     assert_eq!(o.status.code(), Some(0));
     let h = String::from_utf8_lossy(&o.stdout);
-    for opt in ["--output", "--renderer", "--shading", "--visibility", "--spp", "--explain", "--json"] {
+    for opt in [
+        "--output",
+        "--renderer",
+        "--shading",
+        "--visibility",
+        "--spp",
+        "--explain",
+        "--json",
+    ] {
         assert!(h.contains(opt), "{opt} missing from:\n{h}");
     }
 }
@@ -94,17 +110,29 @@ fn unwritable_outputs_fail_cleanly() {
     // The parent is a regular file (root can write anywhere else, so permissions can't be used).
     std::fs::write(dir.path().join("file.txt"), "x").unwrap();
     let under_file = dir.path().join("file.txt/out.exr");
-    assert_error(&run(&["render", scene, "-o", under_file.to_str().unwrap()]), &["out.exr", "cannot write"]);
+    assert_error(
+        &run(&["render", scene, "-o", under_file.to_str().unwrap()]),
+        &["out.exr", "cannot write"],
+    );
     // A missing directory.
     let missing = dir.path().join("no/such/dir/out.png");
-    assert_error(&run(&["render", scene, "-o", missing.to_str().unwrap()]), &["cannot write"]);
+    assert_error(
+        &run(&["render", scene, "-o", missing.to_str().unwrap()]),
+        &["cannot write"],
+    );
     // The output is an existing directory.
     std::fs::create_dir(dir.path().join("taken.exr")).unwrap();
     let taken = dir.path().join("taken.exr");
-    assert_error(&run(&["render", scene, "-o", taken.to_str().unwrap()]), &["taken.exr", "directory"]);
+    assert_error(
+        &run(&["render", scene, "-o", taken.to_str().unwrap()]),
+        &["taken.exr", "directory"],
+    );
     // Unknown extension.
     let jpg = dir.path().join("out.jpg");
-    assert_error(&run(&["render", scene, "-o", jpg.to_str().unwrap()]), &["out.jpg", "extension"]);
+    assert_error(
+        &run(&["render", scene, "-o", jpg.to_str().unwrap()]),
+        &["out.jpg", "extension"],
+    );
     assert_eq!(listing(dir.path()), vec!["file.txt", "taken.exr"]);
 }
 
@@ -139,8 +167,17 @@ fn zero_and_absurd_image_sizes_are_errors_naming_file_line_and_field() {
         // The message starts FILE:LINE: field `...`.
         let name = scene.file_name().unwrap().to_str().unwrap();
         assert_error(&o, &[name, &format!("field `{field}`"), words]);
-        let line = stderr(&o).split(name).nth(1).and_then(|r| r.split(':').nth(1)).unwrap_or("").to_string();
-        assert!(line.parse::<u32>().is_ok(), "no line number in {}", stderr(&o));
+        let line = stderr(&o)
+            .split(name)
+            .nth(1)
+            .and_then(|r| r.split(':').nth(1))
+            .unwrap_or("")
+            .to_string();
+        assert!(
+            line.parse::<u32>().is_ok(),
+            "no line number in {}",
+            stderr(&o)
+        );
     }
     assert!(!Path::new(out).exists());
     assert!(listing(dir.path()).iter().all(|n| n.ends_with(".toml")));
@@ -153,12 +190,27 @@ fn bad_options_are_errors() {
     let out = out.to_str().unwrap();
     let scene = fixture("grid_2x2.toml");
     let scene = scene.to_str().unwrap();
-    assert_error(&run(&["render", scene, "-o", out, "--spp", "3"]), &["--spp 3", "square"]);
-    assert_error(&run(&["render", scene, "-o", out, "--spp", "1024"]), &["--spp 1024"]);
-    assert_error(&run(&["render", scene, "-o", out, "--renderer", "fast"]), &["fast", "not available"]);
-    assert_error(&run(&["render", scene, "-o", out, "--visibility", "bsp"]), &["BSP", "--visibility zbuffer"]);
+    assert_error(
+        &run(&["render", scene, "-o", out, "--spp", "3"]),
+        &["--spp 3", "square"],
+    );
+    assert_error(
+        &run(&["render", scene, "-o", out, "--spp", "1024"]),
+        &["--spp 1024"],
+    );
+    assert_error(
+        &run(&["render", scene, "-o", out, "--renderer", "fast"]),
+        &["fast", "not available"],
+    );
+    assert_error(
+        &run(&["render", scene, "-o", out, "--visibility", "bsp"]),
+        &["BSP", "--visibility zbuffer"],
+    );
     let missing = dir.path().join("missing.toml");
-    assert_error(&run(&["render", missing.to_str().unwrap(), "-o", out]), &["missing.toml"]);
+    assert_error(
+        &run(&["render", missing.to_str().unwrap(), "-o", out]),
+        &["missing.toml"],
+    );
     // clap's own errors (unknown value) also exit 2.
     let o = run(&["render", scene, "-o", out, "--shading", "toon"]);
     assert_eq!(o.status.code(), Some(2));

@@ -30,6 +30,8 @@ enum Command {
 /// The verdict of a command that ran to the end.
 pub(crate) enum Outcome {
     Pass,
+    // Constructed by the comparing and grading commands (diff, grade), not by eval or render.
+    #[allow(dead_code)]
     Fail,
 }
 

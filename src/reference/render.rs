@@ -17,9 +17,9 @@
 //!    arithmetic; this only removes round-off so Gouraud colours stay within their vertices').
 //! 4. z-buffer: strictly nearer wins, so an exact tie keeps the first drawn (GL_LESS);
 //! 5. after all triangles, the winning sample of each position is shaded ([`super::shading`]);
-//! 6. a pixel is the box filter of its k x k samples: colour = (sum of covered samples' colours
-//!    + background x uncovered samples) / k^2, alpha = covered samples / k^2. The colour is
-//!    therefore already composited over the background (not premultiplied by alpha).
+//! 6. a pixel is the box filter of its k x k samples: colour = (the sum of the covered samples'
+//!    colours, plus the background once per uncovered sample) / k^2, alpha = covered samples /
+//!    k^2. The colour is therefore already composited over the background (not premultiplied).
 //!
 //! Samples: pixel (x, y) has a k x k stratified grid with k^2 = samples_per_pixel; sample
 //! (i, j) of pixel (x, y) sits at the centre of its stratum, ((c + 0.5) / k, (r + 0.5) / k) with
@@ -476,7 +476,8 @@ impl<'a> Setup<'a> {
                     }
                     let (depth, bary) = self.hit(f, surface, p);
                     let i = row + c as usize;
-                    if self.depth_test && !(depth < buf.depth[i]) {
+                    // GL_LESS: only strictly nearer replaces (depth is never NaN).
+                    if self.depth_test && depth >= buf.depth[i] {
                         continue;
                     }
                     buf.depth[i] = depth;

@@ -41,7 +41,8 @@ pub enum L {
 }
 
 /// SPEC section 4, grey, scalar coefficients, R.V specular, clamped: written independently of
-/// `phong_oracle::reference::illumination`.
+/// `phong_oracle::reference::illumination`. The arguments are the formula's symbols, in order.
+#[allow(clippy::too_many_arguments)]
 pub fn phong(
     p: DVec3,
     n: DVec3,
