@@ -314,8 +314,20 @@ pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageEr
             .map_err(|e| werr(e.to_string()))?;
         }
     }
+    readable_by_all(tmp.path());
     tmp.persist(path).map_err(|e| werr(e.error.to_string()))?;
     Ok(())
+}
+
+/// Temporary files are created 0600; a finished output file gets the usual 0644.
+pub fn readable_by_all(path: &Path) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644));
+    }
+    #[cfg(not(unix))]
+    let _ = path;
 }
 
 #[cfg(test)]

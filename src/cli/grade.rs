@@ -128,6 +128,7 @@ pub(crate) fn write_atomic(path: &std::path::Path, text: &str) -> anyhow::Result
         .with_context(|| format!("cannot write {}", path.display()))?;
     std::io::Write::write_all(&mut tmp, text.as_bytes())
         .with_context(|| format!("cannot write {}", path.display()))?;
+    phong_oracle::image_io::readable_by_all(tmp.path());
     tmp.persist(path)
         .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())

@@ -5,6 +5,7 @@ mod args;
 mod diff;
 mod eval;
 mod grade;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,11 +29,14 @@ enum Command {
     Grade(grade::Args),
     /// Compare two images (EXR/PNG): error statistics, FLIP, edge tolerance, Z-test; idiff-style gates.
     Diff(diff::Args),
+    /// Render a scene to an EXR (linear f32, alpha = coverage) or PNG image.
+    Render(render::Args),
 }
 
 /// The verdict of a command that ran to the end.
 pub(crate) enum Outcome {
     Pass,
+    // Constructed by the comparing and grading commands (diff, grade), not by eval or render.
     Fail,
 }
 
@@ -42,6 +46,7 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Grade(a) => grade::run(a),
         Command::Diff(a) => diff::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
