@@ -8,6 +8,7 @@
 //! - [`grade`]: grading of student images, numeric answers and BSP orders.
 //! - [`image_io`]: PNG and EXR reading and writing.
 
+pub mod bench;
 pub mod compare;
 pub mod fast;
 pub mod grade;

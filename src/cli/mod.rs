@@ -2,6 +2,7 @@
 //! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
 
 mod args;
+mod bench;
 mod diff;
 mod eval;
 mod grade;
@@ -31,6 +32,8 @@ enum Command {
     Diff(diff::Args),
     /// Render a scene to an EXR (linear f32, alpha = coverage) or PNG image.
     Render(render::Args),
+    /// What accuracy costs in time: every pipeline's median time and error against the truth.
+    Bench(bench::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -47,6 +50,7 @@ pub fn main() -> ExitCode {
         Command::Grade(a) => grade::run(a),
         Command::Diff(a) => diff::run(a),
         Command::Render(a) => render::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
