@@ -14,5 +14,6 @@ pub mod fast;
 pub mod grade;
 pub mod image_io;
 pub mod reference;
+pub mod report;
 pub mod scene;
 pub mod tolerance;

@@ -183,3 +183,19 @@ pub const HAND_ROUNDINGS: f64 = 3.0;
 /// one, and x^n moves by at most n x^(n-1) dx <= n dx. Bound per term:
 /// `ILLUMINATION_REL * (1 + n) * att * Ii * K`.
 pub const ILLUMINATION_TERM_ABS: f64 = ILLUMINATION_REL;
+
+// ---- report (the interim peer gates; the cross-renderer tests derive their own) ----------------
+
+/// Samples per pixel of the reference compared with Mitsuba: an 8 x 8 grid. Mitsuba's pixel is the
+/// box-filtered integral over the pixel; the grid's quadrature error on smooth shading is
+/// O(1/64) of the pixel's second-order variation, far below Mitsuba's standard error at 256 spp
+/// (~1e-3 relative), so the Z-test measures Mitsuba's noise, not our quadrature.
+pub const ZTEST_REFERENCE_SPP: u32 = 64;
+
+/// Family-wise level of the fixtures' Z-tests (Mitsuba 3's own render tests use 0.01).
+pub const ZTEST_ALPHA_FIXTURES: f64 = 0.01;
+
+/// Per-channel bound between our reference and pyrender's float output on interior pixels
+/// (linear): half an 8-bit code. Measured agreement is ~1e-7 (f32 shading in llvmpipe); the gate is
+/// the visibility threshold, so any disagreement a person could see in 8 bits fails.
+pub const PYRENDER_INTERIOR: f64 = DIFF_FAIL_LINEAR_PNG;

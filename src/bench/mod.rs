@@ -17,6 +17,23 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The fixture scenes `bench` (and `report`) measure by default: one per kind of effect.
+pub const DEFAULT_SCENES: &[&str] = &[
+    "icosphere",
+    "cube_two_lights",
+    "colored_two_lights",
+    "xr_diffuse_sphere",
+    "xr_three_lights",
+];
+
+/// [`DEFAULT_SCENES`] as paths under a fixtures folder.
+pub fn default_scenes(fixtures: &Path) -> Vec<PathBuf> {
+    DEFAULT_SCENES
+        .iter()
+        .map(|s| fixtures.join("scenes").join(format!("{s}.toml")))
+        .collect()
+}
+
 /// One way of drawing a scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Pipeline {

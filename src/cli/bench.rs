@@ -29,15 +29,6 @@ pub(crate) struct Args {
     no_flip: bool,
 }
 
-/// The fixture scenes `bench` measures by default: one per kind of effect.
-pub(crate) const DEFAULT_SCENES: &[&str] = &[
-    "fixtures/scenes/icosphere.toml",
-    "fixtures/scenes/cube_two_lights.toml",
-    "fixtures/scenes/colored_two_lights.toml",
-    "fixtures/scenes/xr_diffuse_sphere.toml",
-    "fixtures/scenes/xr_three_lights.toml",
-];
-
 pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -52,7 +43,7 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     opts.flip = !a.no_flip;
     let tmp = tempfile::tempdir().context("temporary folder for generated scenes")?;
     let mut paths: Vec<PathBuf> = if a.scenes.is_empty() {
-        DEFAULT_SCENES.iter().map(|s| root.join(s)).collect()
+        bench::default_scenes(&root.join("fixtures"))
     } else {
         a.scenes.clone()
     };

@@ -7,6 +7,7 @@ mod diff;
 mod eval;
 mod grade;
 mod render;
+mod report;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -34,6 +35,8 @@ enum Command {
     Render(render::Args),
     /// What accuracy costs in time: every pipeline's median time and error against the truth.
     Bench(bench::Args),
+    /// Verify everything on the fixtures: every comparison with its verdict, and an HTML page.
+    Report(report::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -51,6 +54,7 @@ pub fn main() -> ExitCode {
         Command::Diff(a) => diff::run(a),
         Command::Render(a) => render::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Report(a) => report::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
