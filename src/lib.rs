@@ -16,4 +16,5 @@ pub mod image_io;
 pub mod reference;
 pub mod report;
 pub mod scene;
+pub mod stability;
 pub mod tolerance;

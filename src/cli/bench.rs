@@ -89,11 +89,13 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     if let Some(p) = &a.csv {
         super::grade::write_atomic(p, &bench::csv(&rows))?;
     }
+    let stability = phong_oracle::stability::all();
     if a.json {
         let v = serde_json::json!({
             "quick": a.quick,
             "truth_spp": opts.truth_spp,
             "rows": rows,
+            "stability": stability,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -102,8 +104,20 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
             "\ntruth: the reference at {} spp; errors are linear; * = on the Pareto front of time and mean error",
             opts.truth_spp
         );
+        println!("\nstability (error / bound, <= 1 passes):");
+        for c in &stability {
+            let verdict = if c.pass() { "ok  " } else { "FAIL" };
+            println!(
+                "{verdict} {:<12} {:<58} {:>9.2e}  {}",
+                c.renderer, c.name, c.worst_ratio, c.detail
+            );
+        }
     }
-    Ok(Outcome::Pass)
+    Ok(if stability.iter().all(|c| c.pass()) {
+        Outcome::Pass
+    } else {
+        Outcome::Fail
+    })
 }
 
 fn stem(p: &Path) -> String {

@@ -2,8 +2,6 @@
 //! illumination model for the stability tests. Error-free transformations after Dekker and Knuth;
 //! products with FMA.
 
-#![allow(dead_code)]
-
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// hi + lo with |lo| <= ulp(hi) / 2.

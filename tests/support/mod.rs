@@ -1,2 +1,0 @@
-//! Test support shared by several integration tests.
-pub mod dd;
