@@ -132,6 +132,93 @@ pub const METRIC_REL: f64 = gamma(5, U64);
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------
 
+// Used by `tests/xr_mitsuba.rs` and `tests/xr_pyrender.rs` (the committed Mitsuba 3 and pyrender
+// fixtures, `fixtures/CROSS_RENDERERS.md`). "llvmpipe" is Mesa's CPU OpenGL driver that ran
+// pyrender: every shader operation is an f32 operation, one rounding (U32) each.
+
+/// Relative error of a unit direction `normalize(a - b)` evaluated by llvmpipe, per component,
+/// before the cancellation factor. Derivation: a and b stored as f32 (2 roundings), the
+/// difference (1), its length (3 mul + 2 add + sqrt = 6), the division (1): 10 roundings,
+/// gamma(10). The absolute error of a component of the unit vector is this times
+/// (1 + (|a| + |b|) / |a - b|): the rounding of a and b is relative to their own size, and
+/// the difference can be much shorter than either. Unitless.
+pub const LLVMPIPE_DIRECTION: f64 = gamma(10, U32);
+
+/// Relative error of an attribute (world position, vertex normal, Gouraud colour) interpolated
+/// by llvmpipe at a pixel centre, in units of (the attribute's range over the triangle) x
+/// (the raster condition number |largest raster coordinate| / sqrt(2 area), which says how much
+/// of the plane equation's value cancels). Derivation: the plane setup per coefficient (two
+/// vertex differences, two products, a difference, a product with 1 / area: 6 roundings), the
+/// evaluation a0 + dadx x + dady y (4), perspective correction (multiply by the interpolated
+/// 1/w and divide: 2, and 1/w's own plane: counted in the same 6 + 4): 12 roundings, gamma(12).
+pub const LLVMPIPE_INTERPOLATION: f64 = gamma(12, U32);
+
+/// Absolute error of a dot product of two vectors of length <= 1 in f32 beyond the error of its
+/// inputs: 3 products and 2 sums, gamma(5). The inputs' component errors e_a, e_b add
+/// sqrt(3) (e_a + e_b) (Cauchy-Schwarz with |v|_2 <= 1 and the error vector's 2-norm
+/// <= sqrt(3) x its largest component).
+pub const LLVMPIPE_DOT: f64 = gamma(5, U32);
+
+/// Relative error of llvmpipe's exp2 (gallivm `lp_build_exp2`: 2^floor(x) times a degree-5
+/// minimax polynomial of the fraction). The polynomial's own relative error on [0, 1) is
+/// 1.468e-7: computed from the coefficients in Mesa's `lp_bld_arit.c` (EXP_POLY_DEGREE 5) on a
+/// 10^5-point grid in f64, rounded up to 1.47e-7. Its f32 evaluation (floor and fraction: 2, five
+/// multiply-adds as 10 roundings) adds gamma(12). GLSL `pow(x, n)` is exp2(n log2 x) there.
+pub const LLVMPIPE_EXP2_REL: f64 = 1.47e-7 + gamma(12, U32);
+
+/// Absolute error of llvmpipe's log2 (gallivm `lp_build_log2`: exponent plus y P(y^2) with
+/// y = (m - 1) / (m + 1), P of degree 4) for an argument in (0, 1], in units of (1 + |log2 x|).
+/// The polynomial's error on m in [1, 2) is 3.9e-9 (same computation as [`LLVMPIPE_EXP2_REL`],
+/// LOG_POLY_DEGREE 4); the f32 evaluation (y: 3 roundings; P: 4 multiply-adds and y^2, 9; the
+/// final multiply-add, 2, relative to |log2 x| + 1): gamma(14). In pow(x, n) this becomes a
+/// relative error ln 2 * n * (1 + |log2 x|) * LLVMPIPE_LOG2_ABS of the result.
+pub const LLVMPIPE_LOG2_ABS: f64 = 3.9e-9 + gamma(14, U32);
+
+/// Relative error of the rest of one light's term in f32: the attenuation 1 / (kc + kl d +
+/// kq d^2) (d's relative error is counted by the caller; 5 roundings here, plus kc, kl, kq
+/// stored as f32: 3), Ii, Kd, Ks stored as f32 (3) and the products and sum
+/// att Ii (Kd cos + Ks spec) (4): gamma(15).
+pub const LLVMPIPE_TERM_REL: f64 = gamma(15, U32);
+
+/// How far (raster pixels) llvmpipe may move a triangle edge against the exact one: vertices
+/// are snapped to its 8-bit subpixel grid (FIXED_ORDER 8 in Mesa's llvmpipe setup: 1/256 px),
+/// which moves each endpoint by at most sqrt(2) / 512 = 0.0028 px and so the edge by no more;
+/// the f32 vertex transform adds < 1e-4 px (about 10 roundings on coordinates <= 128 px:
+/// 128 x gamma(10, U32) = 7.6e-5). A pixel centre farther than this from every projected edge
+/// is covered by the same triangle in both renderers: coverage there is compared *exactly*.
+/// One whole subpixel step, 1/256 = 0.0039 px, covers both terms.
+pub const PYRENDER_SNAP_PX: f64 = 1.0 / 256.0;
+
+/// Absolute error of the NDC depth z_ndc behind pyrender's depth image, in units of U32 via
+/// gamma. Derivation: the vertex transform P V M (about 8 roundings on z_clip / w_clip, |z_ndc|
+/// <= 1), llvmpipe's depth plane interpolation (6 roundings, as [`LLVMPIPE_INTERPOLATION`]
+/// without the perspective step, the window depth lying in [0, 1]), storage in the
+/// GL_DEPTH_COMPONENT32F buffer (1) and pyrender's z_ndc = 2 z_w - 1 (1), then its f32
+/// linearization 2 n f / (f + n - z_ndc (f - n)): the product and difference round relative to
+/// f + n, which is (f + n) / (f - n) <= 1.003 in NDC units for these scenes (2): 18 roundings.
+/// The view depth's relative error is then d (f - n) / (2 n f) x this (the derivative of the
+/// linearization) plus gamma(3) for its last product and division.
+pub const PYRENDER_DEPTH_NDC_ABS: f64 = gamma(18, U32);
+
+/// The Mitsuba variance image's own error, relative to the second moment. `render_mitsuba.py`
+/// computes it as (m2 - m1^2) / spp from two per-pixel f32 means of spp samples each; Mitsuba's
+/// image block sums samples sequentially in f32, so each mean carries a relative error up to
+/// gamma(spp - 1, U32) (Higham 4.2), and m1^2 twice that plus a rounding. Where the true
+/// variance is below ~3 spp U32 m2, the image holds cancellation noise (exactly 0 at dozens of
+/// bright pixels of the fixtures) and the Z-test must not divide by it: the variance of the mean
+/// is floored at `(3 gamma(spp - 1, U32) + 2 U32) m2 / spp` with m2 = mean^2 + spp variance
+/// (see [`mitsuba_variance_floor`]). Unitless.
+pub fn mitsuba_moment_rel(spp: u64) -> f64 {
+    3.0 * gamma(spp.saturating_sub(1) as u32, U32) + 2.0 * U32
+}
+
+/// The floor of one channel's variance of the mean (linear^2), from the Mitsuba mean and
+/// variance of the pixel and the fixture's spp: [`mitsuba_moment_rel`] x m2 / spp.
+pub fn mitsuba_variance_floor(mean: f64, variance: f64, spp: u64) -> f64 {
+    let m2 = mean * mean + spp as f64 * variance;
+    mitsuba_moment_rel(spp) * m2 / spp as f64
+}
+
 // ---- hand calculations (tutorial-style numeric answers) -----------------------------------------
 
 /// Half a unit in the third decimal: the rounding of a value written to three decimals (linear).
