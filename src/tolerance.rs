@@ -212,6 +212,16 @@ pub fn mitsuba_moment_rel(spp: u64) -> f64 {
     3.0 * gamma(spp.saturating_sub(1) as u32, U32) + 2.0 * U32
 }
 
+/// How many more Z-test rejections (expected count over a whole image) the reference's own
+/// quadrature error may cause: the reference is a k x k midpoint estimate of the box integral
+/// Mitsuba estimates, off by delta standard errors at some tests, which raises a test's
+/// rejection probability from p0 to P(|Z + delta| > z*). The image may reject up to
+/// (1 - ZTEST_PASS_FRACTION) = 0.25 % of its tests (about 50 for a sphere fixture) before it
+/// fails, so an expected 1 extra rejection changes the verdict of an unbiased image by
+/// essentially nothing, while it is far above what a converged reference gives (< 1e-3).
+/// Units: tests.
+pub const MITSUBA_QUADRATURE_REJECTIONS: f64 = 1.0;
+
 /// The floor of one channel's variance of the mean (linear^2), from the Mitsuba mean and
 /// variance of the pixel and the fixture's spp: [`mitsuba_moment_rel`] x m2 / spp.
 pub fn mitsuba_variance_floor(mean: f64, variance: f64, spp: u64) -> f64 {
