@@ -173,6 +173,7 @@ fn floored_variance(m: &Mitsuba) -> Image {
 
 struct Comparison {
     tag: String,
+    diff_opts: DiffOptions,
     ours: Image,
     region: Region,
     report: DiffReport,
@@ -224,12 +225,9 @@ fn compare(m: &Mitsuba, scene: &Scene, dev: Deviations, tag: &str) -> Comparison
                 .fold(0.0, f64::max)
         })
         .collect();
-    let mut tag = tag.to_string();
-    if !report.pass {
-        tag += &evidence(&tag, &ours, &m.mean, &diff_opts);
-    }
     Comparison {
-        tag,
+        tag: tag.to_string(),
+        diff_opts,
         ours,
         region,
         report,
@@ -241,7 +239,8 @@ fn compare(m: &Mitsuba, scene: &Scene, dev: Deviations, tag: &str) -> Comparison
 fn every_mitsuba_fixture_passes_the_z_test() {
     let mut failures = String::new();
     for name in SCENES {
-        let c = compare(&mitsuba(name), &scene(name), Deviations::default(), name);
+        let m = mitsuba(name);
+        let c = compare(&m, &scene(name), Deviations::default(), name);
         println!("{}", c.figures());
         let z = c.report.ztest.as_ref().expect("a Z-test");
         // The test must look at most of the object, not only the background.
@@ -252,7 +251,8 @@ fn every_mitsuba_fixture_passes_the_z_test() {
             z.tests
         );
         if !c.report.pass {
-            failures += &format!("\n{}\n{}", c.figures(), c.report.human());
+            let files = evidence(name, &c.ours, &m.mean, &c.diff_opts);
+            failures += &format!("\n{}\n{}{files}", c.figures(), c.report.human());
         }
     }
     assert!(failures.is_empty(), "Mitsuba disagrees:{failures}");
@@ -284,6 +284,11 @@ fn every_perturbation_fails_against_mitsuba() {
                 continue;
             }
             let c = compare(&m, &ps, dev, &format!("{name}.{p:?}"));
+            let z = c.report.ztest.as_ref().expect("a Z-test");
+            println!(
+                "{name:20} {p:14?} Z accepted {:.4} ({} of {} rejected), coverage mismatches {}",
+                z.accepted_fraction, z.rejected, z.tests, c.report.coverage_mismatch
+            );
             if c.report.pass {
                 survived.push(c.figures());
             } else {
@@ -334,7 +339,19 @@ fn one_code_brighter_fails_the_z_test() {
 /// sum of those increases over all tests must stay below [`MITSUBA_QUADRATURE_REJECTIONS`].
 #[test]
 fn refinement_changes_nothing_measurable() {
-    for name in SCENES {
+    // The scene with the sharpest highlight (the largest shift measured); all six with
+    // `refinement_changes_nothing_measurable_all` (ignored: about 10 s).
+    refinement_check(&["xr_colored_spheres"]);
+}
+
+#[test]
+#[ignore]
+fn refinement_changes_nothing_measurable_all() {
+    refinement_check(&SCENES);
+}
+
+fn refinement_check(scenes: &[&str]) {
+    for &name in scenes {
         let s = scene(name);
         let m = mitsuba(name);
         let c = compare(&m, &s, Deviations::default(), name);

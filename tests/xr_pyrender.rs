@@ -26,6 +26,7 @@ mod xr_support;
 
 use glam::DVec3;
 use phong_oracle::compare::{DiffOptions, DiffReport, diff};
+use phong_oracle::image_io::Image;
 use phong_oracle::reference::render::{Hit, RenderOptions, render, sample_hits};
 use phong_oracle::reference::shading::effective_mode;
 use phong_oracle::reference::{Deviation, Deviations, Lighting};
@@ -288,8 +289,10 @@ struct Comparison {
     /// Relative depth error figures and the pixels beyond the depth bound.
     depth: Figures,
     depth_offenders: Vec<Offender>,
-    /// The whole image with a 1-pixel edge tolerance.
+    /// The whole image with a 1-pixel edge tolerance, and its options.
     edge: DiffReport,
+    edge_opts: DiffOptions,
+    ours: Image,
 }
 
 impl Comparison {
@@ -408,6 +411,8 @@ fn compare(
         depth: Figures::default(),
         depth_offenders: Vec::new(),
         edge: diff(&ours, &fixture.colour, &DiffOptions::default()).expect("same size"),
+        edge_opts: DiffOptions::default(),
+        ours: Image::new(0, 0, [0.0; 4]),
     };
     let (mut colour_errors, mut depth_errors) = (Vec::new(), Vec::new());
     let mut image_bound = 0.0f64;
@@ -461,10 +466,8 @@ fn compare(
         ..Default::default()
     };
     c.edge = diff(&ours, &fixture.colour, &edge_opts).expect("same size");
-    if !c.pass() {
-        let ev = evidence(tag, &ours, &fixture.colour, &edge_opts);
-        c.tag += &ev;
-    }
+    c.ours = ours;
+    c.edge_opts = edge_opts;
     c
 }
 
@@ -473,10 +476,12 @@ fn every_pyrender_fixture_agrees_with_the_reference() {
     let mut failures = String::new();
     for (scene_name, file, shading) in FIXTURES {
         let s = scene(scene_name);
-        let c = compare(&pyrender(file), &s, shading, Deviations::default(), file);
+        let fixture = pyrender(file);
+        let c = compare(&fixture, &s, shading, Deviations::default(), file);
         println!("{}", c.figures());
         if !c.pass() {
-            failures += &format!("\n{}:{}", c.tag, c.failures());
+            let files = evidence(file, &c.ours, &fixture.colour, &c.edge_opts);
+            failures += &format!("\n{}:{}{files}", c.tag, c.failures());
         }
         // The checks must have looked at something: most of the image is interior.
         assert!(
@@ -514,6 +519,14 @@ fn every_perturbation_fails_against_pyrender() {
                 continue;
             }
             let c = compare(&pyrender(file), &ps, shading, dev, &format!("{file}.{p:?}"));
+            println!(
+                "{file:24} {p:14?} rejected: {} coverage, {} colour, {} depth mismatches; \
+                 edge-tolerant diff {}",
+                c.coverage_mismatch.len(),
+                c.colour_offenders.len(),
+                c.depth_offenders.len(),
+                if c.edge.pass { "passes" } else { "fails" }
+            );
             if c.pass() {
                 survived.push(format!("{file} {p:?}: {}", c.figures()));
             } else {
