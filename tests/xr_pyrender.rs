@@ -539,9 +539,10 @@ fn every_perturbation_fails_against_pyrender() {
         "perturbed references passed against pyrender:\n{}",
         survived.join("\n")
     );
-    assert!(
-        rejected >= 4 * FIXTURES.len() - 1,
-        "only {rejected} perturbed comparisons ran"
+    assert_eq!(
+        rejected,
+        4 * FIXTURES.len() - 1,
+        "perturbed comparisons run"
     );
 }
 
