@@ -20,7 +20,7 @@
 //! flip, the other specular model and missing attenuation
 //! (`every_perturbation_fails_against_pyrender`).
 //!
-//! Figures: `cargo test --test xr_pyrender -- --nocapture figures` prints them per fixture.
+//! Figures: `cargo test --test xr_pyrender -- --nocapture` prints them per fixture.
 
 mod xr_support;
 
