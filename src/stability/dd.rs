@@ -111,10 +111,10 @@ impl V3 {
     pub fn from(v: glam::DVec3) -> V3 {
         V3([Dd::from(v.x), Dd::from(v.y), Dd::from(v.z)])
     }
-    pub fn sub(self, o: V3) -> V3 {
+    pub fn minus(self, o: V3) -> V3 {
         V3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
     }
-    pub fn add(self, o: V3) -> V3 {
+    pub fn plus(self, o: V3) -> V3 {
         V3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
     }
     pub fn scale(self, k: Dd) -> V3 {

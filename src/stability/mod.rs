@@ -132,7 +132,7 @@ pub fn dd_terms(
             // Scaled first, exactly (a power of two), so tiny distances do not underflow.
             let pow2 = 2f64.powi(scale.log2().floor() as i32);
             V3::from(position)
-                .sub(V3::from(p))
+                .minus(V3::from(p))
                 .scale(Dd::from(1.0 / pow2))
                 .normalize()
         }
@@ -141,15 +141,15 @@ pub fn dd_terms(
     let ii = light.intensity().x;
     let ndl = np.dot(l);
     let diffuse = ii * m.kd.x * ndl.to_f64().max(0.0);
-    let vd = V3::from(eye).sub(V3::from(p));
+    let vd = V3::from(eye).minus(V3::from(p));
     if ndl.hi <= 0.0 || vd.length().hi == 0.0 {
         return (diffuse, 0.0);
     }
     let v = vd.normalize();
     let x = match spec {
-        SpecularModel::Phong => np.scale(Dd::from(2.0) * ndl).sub(l).dot(v),
+        SpecularModel::Phong => np.scale(Dd::from(2.0) * ndl).minus(l).dot(v),
         SpecularModel::Blinn => {
-            let h = l.add(v);
+            let h = l.plus(v);
             if h.length().hi == 0.0 {
                 return (diffuse, 0.0);
             }
@@ -162,6 +162,7 @@ pub fn dd_terms(
 
 /// One configuration against double-double, within `ILLUMINATION_TERM_ABS * (1 + n) * scale`
 /// per term. Returns the oracle's (diffuse, specular).
+#[allow(clippy::too_many_arguments)]
 fn versus_dd(
     t: &mut Tally,
     what: &str,
