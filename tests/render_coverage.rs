@@ -95,14 +95,19 @@ fn tiling() -> impl Strategy<Value = Tiling> {
             ];
             for (k, (a, b)) in sides.iter().enumerate() {
                 ring.push(*a);
-                let mut ts: Vec<(f64, bool)> =
-                    boundary.iter().skip(k).step_by(4).copied().collect();
-                ts.sort_by(|p, q| p.0.total_cmp(&q.0));
-                for (t, snap) in ts {
-                    let mut p = *a + (*b - *a) * t;
-                    if snap {
-                        p = (p * 4.0).round() / 4.0;
-                    }
+                // Snap first, then order along the side: snapping can move a point past its
+                // neighbour, and an out-of-order ring would make overlapping fan triangles.
+                let mut ps: Vec<DVec2> = boundary
+                    .iter()
+                    .skip(k)
+                    .step_by(4)
+                    .map(|&(t, snap)| {
+                        let p = *a + (*b - *a) * t;
+                        if snap { (p * 4.0).round() / 4.0 } else { p }
+                    })
+                    .collect();
+                ps.sort_by(|p, q| (*p - *a).dot(*b - *a).total_cmp(&(*q - *a).dot(*b - *a)));
+                for p in ps {
                     if p != *a && p != *b && ring.last() != Some(&p) {
                         ring.push(p);
                     }
