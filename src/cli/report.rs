@@ -110,7 +110,25 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
         std::fs::read(&path).unwrap_or_default()
     };
 
-    // 3. Grading: the tutorial's numeric exercise, shipped answers.
+    // 3. Hard cases stay numerically stable.
+    pb.set_message("stability");
+    let stability = phong_oracle::stability::all();
+    for c in &stability {
+        comparisons.push(Comparison {
+            scene: c.name.clone(),
+            kind: "stability".into(),
+            pass: c.pass(),
+            metric: format!("{} error/bound {:.2e}", c.renderer, c.worst_ratio),
+            detail: if c.pass() {
+                String::new()
+            } else {
+                c.detail.clone()
+            },
+            images: Vec::new(),
+        });
+    }
+
+    // 4. Grading: the tutorial's numeric exercise, shipped answers.
     pb.set_message("grading");
     pb.inc(1);
     let grading = grade_answers(&fixtures);
@@ -123,13 +141,22 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
 
     // The page and the summary.
     let all_pass = comparisons.iter().all(|c| c.pass);
-    let html = build_page(&comparisons, &renders, &rows, &plot_png, &grading, all_pass);
+    let html = build_page(
+        &comparisons,
+        &renders,
+        &rows,
+        &plot_png,
+        &stability,
+        &grading,
+        all_pass,
+    );
     let html_path = a.out.join("report.html");
     super::grade::write_atomic(&html_path, &html)?;
     let json = serde_json::json!({
         "pass": all_pass,
         "comparisons": comparisons,
         "bench": rows,
+        "stability": stability,
         "grading": grading.iter().map(|(n, g)| serde_json::json!({"name": n, "result": g.as_ref().ok()})).collect::<Vec<_>>(),
         "html": html_path,
     });
@@ -223,6 +250,7 @@ fn build_page(
     renders: &[(String, phong_oracle::image_io::Image)],
     rows: &[bench::Row],
     plot_png: &[u8],
+    stability: &[phong_oracle::stability::Case],
     grading: &Graded,
     all_pass: bool,
 ) -> String {
@@ -304,6 +332,35 @@ fn build_page(
             "Pareto",
         ],
         &brow,
+    );
+    body += "<h2>Hard cases stay numerically stable</h2>";
+    let srow: Vec<Vec<String>> = stability
+        .iter()
+        .map(|c| {
+            vec![
+                format!(
+                    "<span class=\"{}\">{}</span>",
+                    if c.pass() { "pass" } else { "fail" },
+                    if c.pass() { "ok" } else { "FAIL" }
+                ),
+                escape(&c.renderer),
+                escape(&c.name),
+                escape(&c.expected),
+                format!("{:.2e}", c.worst_ratio),
+                escape(&c.detail),
+            ]
+        })
+        .collect();
+    body += &table(
+        &[
+            "verdict",
+            "renderer",
+            "case",
+            "expected behaviour",
+            "error / bound",
+            "worst configuration",
+        ],
+        &srow,
     );
     body += "<h2>Grading</h2>";
     let grow: Vec<Vec<String>> = grading
