@@ -31,6 +31,35 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 
 // ---- BSP ------------------------------------------------------------------------------------
 
+/// Thickness of a BSP plane, relative to the scene size S (world units: eps = this x S, where S
+/// is the length of the vector of the largest absolute coordinate per axis over the polygons, so
+/// every vertex has |p| <= S). A vertex whose computed signed distance is within eps is *on* the
+/// plane; a polygon with every vertex on it is coplanar and joins the node.
+///
+/// Derivation: the signed distance n.p - d of a vertex costs 5 operations on terms of size
+/// <= S (|n| = 1, |d| <= S): error <= gamma(5) 2S. The plane's own normal comes from the edges at
+/// the pivot vertex; their rounding (u S each) tilts the normal by about gamma(8) S kappa / |e|,
+/// kappa = 1 / sin(pivot angle), which moves the polygon's other vertices (at distance <= |e|)
+/// off its computed plane by gamma(8) S kappa. With a factor 2 of margin and kappa up to 2^9 = 512
+/// (pivot angles down to 0.11 degrees): 2 x 8 x 2^-53 x 2^9 = 2^-40 ~= 9.1e-13 (the distance's own
+/// gamma(5) 2S ~= 1.1e-15 is negligible beside it).
+/// Exactly-coplanar neighbours (the two triangles of a quad, mesh fans) thus join one node.
+/// Why not larger: deliberate offsets of 1e-9 S (stacked decals, nearly coplanar layers) are
+/// 1000 x thicker than this and are classified by side, so painter's order still matches the
+/// z-buffer there. Skinnier triangles than kappa = 512 are not an error: at worst an exactly
+/// coplanar neighbour is split into two slivers instead of joining the node.
+pub const BSP_PLANE_THICKNESS_REL: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// Margin (relative to S) by which a bounding box of fragments must clear the thick plane for
+/// the build to send the whole box to one side without classifying each vertex.
+///
+/// Derivation: the box's range of distances is (n.c - d) -+ |n|.e with c = (lo + hi) / 2 and
+/// e = (hi - lo) / 2: about 12 operations on terms <= S, error <= gamma(12) 3S; a vertex's own
+/// computed distance differs from its exact one by <= gamma(5) 2S (as above). Together < 50 u S;
+/// gamma(64) = 7.1e-15 leaves margin. Only speed depends on it (a box inside the margin is
+/// classified vertex by vertex), never the tree.
+pub const BSP_BOX_MARGIN_REL: f64 = gamma(64, U64);
+
 // ---- fast path --------------------------------------------------------------------------------
 
 // ---- image comparison -------------------------------------------------------------------------

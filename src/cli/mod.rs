@@ -2,6 +2,7 @@
 //! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
 
 mod args;
+mod bsp;
 mod eval;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
     Eval(eval::Args),
+    /// BSP tree of a scene or 2D segment exercise and its back-to-front order for one eye.
+    Bsp(bsp::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
+        Command::Bsp(a) => bsp::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 //! Depends on [`crate::scene`] only; never on [`crate::fast`], so that a bug in the fast path
 //! cannot hide in both.
 
+pub mod bsp;
 pub mod deviation;
 pub mod illumination;
 pub mod point;
