@@ -60,6 +60,25 @@ pub const BSP_PLANE_THICKNESS_REL: f64 = 1.0 / (1u64 << 40) as f64;
 /// classified vertex by vertex), never the tree.
 pub const BSP_BOX_MARGIN_REL: f64 = gamma(64, U64);
 
+/// How far (relative to S, world units) a split's crossing point may lie from the exact
+/// intersection of the source edge with the plane, and so how far a fragment's edges may lie from
+/// the exact split line or source edge.
+///
+/// Derivation: x = a + (b - a) t with t = d_a / (d_a - d_b): the distances (gamma(5) 2S each),
+/// their difference and quotient (2 ops), the step (3 ops on terms <= 2S). Stepping from the
+/// nearer end keeps t <= 1/2, so t's relative error (gamma(8) plus the distances' share) scales
+/// a step of at most S: about gamma(4) 3S + gamma(8) S + gamma(5) 2S < 30 u S. gamma(32) covers it
+/// with a margin; repeated splits of one polygon add one such error each, and tests allow 4 levels.
+pub const BSP_SPLIT_POINT_REL: f64 = gamma(32, U64);
+
+/// Rounding of a ray-plane hit point o + t dir in the BSP tests, relative to (S + |o|) / cos
+/// (cos = the angle between ray and plane normal), world units.
+///
+/// Derivation: t = (d - n.o) / (n.dir): 3 + 1 + 5 + 1 operations on terms <= S + |o|, then the
+/// point (2 ops); the error along the ray is t's, magnified by 1 / cos when measured as a distance
+/// to another plane. gamma(16) covers the 12 operations with margin.
+pub const BSP_RAY_HIT_REL: f64 = gamma(16, U64);
+
 // ---- fast path --------------------------------------------------------------------------------
 
 // ---- image comparison -------------------------------------------------------------------------

@@ -1,0 +1,215 @@
+//! Shared by the BSP tests and `benches/bsp.rs`: mesh generators and exact-as-possible ray casting
+//! against the tree's fragments, written independently of the renderer (a second computation of
+//! what the painter's order must achieve).
+#![allow(dead_code)]
+
+use glam::DVec3;
+use phong_oracle::reference::bsp::{InputPolygon, NodeId, Plane, Point, Tree};
+
+pub fn named(tris: Vec<[DVec3; 3]>) -> Vec<InputPolygon<DVec3>> {
+    tris.into_iter()
+        .enumerate()
+        .map(|(i, t)| InputPolygon {
+            name: i.to_string(),
+            vertices: t.to_vec(),
+        })
+        .collect()
+}
+
+/// A triangular lattice of `cols` x `rows` points, spacing 1/(cols-1), lifted onto the paraboloid
+/// z = x^2 + y^2: 2 (cols-1)(rows-1) triangles forming a convex surface with no two triangles
+/// coplanar. Why: lifting to the paraboloid maps a point inside (outside) a triangle's
+/// circumcircle to below (above) the lifted triangle's plane, and the equilateral lattice's
+/// triangulation is strictly Delaunay (the vertex opposite an edge is at power h^2 > 0 from the
+/// circumcircle), so every other vertex lies strictly on one side of each triangle's plane, at
+/// least h^2 / sqrt(1 + |grad z|^2) >= h^2 / 3.5 away, far above the plane thickness. Hence in
+/// textbook order each node has all remaining triangles on one side: a chain as deep as the mesh.
+pub fn paraboloid(cols: usize, rows: usize) -> Vec<[DVec3; 3]> {
+    let h = 1.0 / (cols - 1) as f64;
+    let s = h * 3f64.sqrt() / 2.0;
+    let p = |i: usize, j: usize| {
+        let x = (i as f64 + if j % 2 == 1 { 0.5 } else { 0.0 }) * h;
+        let y = j as f64 * s;
+        DVec3::new(x, y, x * x + y * y)
+    };
+    let mut out = Vec::with_capacity(2 * (cols - 1) * (rows - 1));
+    for j in 0..rows - 1 {
+        for i in 0..cols - 1 {
+            if j % 2 == 0 {
+                out.push([p(i, j), p(i + 1, j), p(i, j + 1)]);
+                out.push([p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)]);
+            } else {
+                out.push([p(i, j), p(i + 1, j), p(i + 1, j + 1)]);
+                out.push([p(i, j), p(i + 1, j + 1), p(i, j + 1)]);
+            }
+        }
+    }
+    out
+}
+
+/// An icosphere of radius 1: the icosahedron subdivided `k` times (20 * 4^k triangles, each
+/// face's children contiguous, outward normals).
+pub fn icosphere(k: u32) -> Vec<[DVec3; 3]> {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let v: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let f = [
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ];
+    let mut tris: Vec<[DVec3; 3]> = f.iter().map(|&[a, b, c]| [v[a], v[b], v[c]]).collect();
+    for _ in 0..k {
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        for [a, b, c] in tris {
+            let (ab, bc, ca) = (
+                ((a + b) / 2.0).normalize(),
+                ((b + c) / 2.0).normalize(),
+                ((c + a) / 2.0).normalize(),
+            );
+            next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        tris = next;
+    }
+    // Outward: SPEC's normal (P1-P3)x(P2-P3) must point away from the centre.
+    for t in &mut tris {
+        let n = (t[0] - t[2]).cross(t[1] - t[2]);
+        if n.dot(t[0] + t[1] + t[2]) < 0.0 {
+            t.swap(0, 1);
+        }
+    }
+    tris
+}
+
+/// A small deterministic generator (xorshift64*), so benchmarks and ignored tests need no seeds file.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    /// Uniform in [0, 1).
+    pub fn f(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn v(&mut self) -> DVec3 {
+        DVec3::new(self.f(), self.f(), self.f())
+    }
+}
+
+/// `n` random triangles with centres uniform in the unit cube and edges about `size` long
+/// (interpenetrating wherever they meet).
+pub fn soup(n: usize, size: f64, seed: u64) -> Vec<[DVec3; 3]> {
+    let mut r = Rng(seed | 1);
+    (0..n)
+        .map(|_| {
+            let c = r.v();
+            let d = |r: &mut Rng| (r.v() - DVec3::splat(0.5)) * size;
+            [c + d(&mut r), c + d(&mut r), c + d(&mut r)]
+        })
+        .collect()
+}
+
+/// Where a ray o + t dir (t > 0) meets a fragment.
+#[derive(Debug, Clone, Copy)]
+pub struct Hit {
+    pub t: f64,
+    pub point: DVec3,
+    /// |cos| of the angle between the ray and the plane's normal.
+    pub cos: f64,
+    /// Signed distance of the hit point to the nearest edge, in the plane (> 0 inside).
+    pub edge: f64,
+}
+
+/// The ray's hit with the convex polygon `v` (in the orientation of `plane`, counter-clockwise
+/// seen from its front), if the hit is at t > 0 and inside or within `slack` of the boundary.
+pub fn hit(v: &[DVec3], plane: &Plane<DVec3>, o: DVec3, dir: DVec3, slack: f64) -> Option<Hit> {
+    let den = plane.normal.dot(dir);
+    if den == 0.0 {
+        return None;
+    }
+    let t = (plane.offset - plane.normal.dot(o)) / den;
+    if !(t > 0.0) {
+        return None;
+    }
+    let p = o + dir * t;
+    let e = edge_distance(v, plane.normal, p);
+    (e >= -slack).then_some(Hit {
+        t,
+        point: p,
+        cos: den.abs() / dir.length(),
+        edge: e,
+    })
+}
+
+/// The smallest signed distance (positive inside) from `p` to the edges of the convex polygon
+/// `v` with normal `n`, measured in the plane.
+pub fn edge_distance(v: &[DVec3], n: DVec3, p: DVec3) -> f64 {
+    let mut m = f64::INFINITY;
+    for i in 0..v.len() {
+        let (a, b) = (v[i], v[(i + 1) % v.len()]);
+        let e = b - a;
+        let len = e.length();
+        if len == 0.0 {
+            continue;
+        }
+        m = m.min(n.dot(e.cross(p - a)) / len);
+    }
+    m
+}
+
+/// Parent of every node (`None` for the root).
+pub fn parents<P: Point>(tree: &Tree<P>) -> Vec<Option<NodeId>> {
+    let mut par = vec![None; tree.nodes().len()];
+    for (id, n) in tree.nodes().iter().enumerate() {
+        for c in [n.front, n.back].into_iter().flatten() {
+            par[c] = Some(id);
+        }
+    }
+    par
+}
+
+/// The node each fragment sits at.
+pub fn node_of<P: Point>(tree: &Tree<P>) -> Vec<NodeId> {
+    let mut at = vec![usize::MAX; tree.fragments().len()];
+    for (id, n) in tree.nodes().iter().enumerate() {
+        for &f in &n.fragments {
+            at[f] = id;
+        }
+    }
+    at
+}
+
+/// The lowest common ancestor of two nodes (a node is its own ancestor).
+pub fn lca(par: &[Option<NodeId>], depth: impl Fn(NodeId) -> usize, mut a: NodeId, mut b: NodeId) -> NodeId {
+    while depth(a) > depth(b) {
+        a = par[a].expect("deeper node has a parent");
+    }
+    while depth(b) > depth(a) {
+        b = par[b].expect("deeper node has a parent");
+    }
+    while a != b {
+        a = par[a].expect("not the root");
+        b = par[b].expect("not the root");
+    }
+    a
+}
