@@ -7,12 +7,14 @@
 //! 100,000-deep tree (a convex mesh) needs no call stack.
 //!
 //! Speed: a convex mesh in textbook order is a chain (every polygon lies behind every other's
-//! plane), so the naive build classifies n^2/2 polygons. Lists are therefore kept as runs
-//! ("chunks") of up to [`CHUNK`] consecutive fragments with their bounding box: a chunk whose box
-//! clears the thick plane by the rounding margin [`BSP_BOX_MARGIN_REL`] goes to one side whole.
-//! This changes only the speed, never the tree: a box that clears the plane by that margin holds
-//! no vertex that per-vertex classification would put on the plane or on the other side (and
-//! `tests/bsp_build.rs` checks the chunked build against a naive one).
+//! plane), so the naive build classifies n^2/2 polygons. Lists are therefore kept as a hierarchy
+//! of bounding boxes over list order ([`CHUNK`] fragments per leaf, [`FANOUT`] children per
+//! node): a box that clears the thick plane by the rounding margin [`BSP_BOX_MARGIN_REL`] goes to
+//! one side whole, and only boxes near the plane are opened. Partitioning keeps the hierarchy's
+//! shape (each side is the same hierarchy filtered), so it never grows taller. This changes only
+//! the speed, never the tree: a box that clears the plane by that margin holds no vertex that
+//! per-vertex classification would put on the plane or on the other side (`tests/bsp_build.rs`
+//! checks the boxed build against [`Tree::build_naive`]).
 //!
 //! The heuristic ([`BuildOrder::Heuristic`]) takes as the node the best of [`CANDIDATES`]
 //! fragments spread evenly over the list (the first among them), scored on a sample of up to
@@ -35,8 +37,10 @@ pub enum BuildOrder {
     Heuristic,
 }
 
-/// Largest number of fragments in one chunk of a list.
-pub const CHUNK: usize = 64;
+/// Largest number of fragments in one leaf of a list's box hierarchy.
+pub const CHUNK: usize = 8;
+/// Largest number of children of an inner node of a list's box hierarchy.
+pub const FANOUT: usize = 8;
 /// Number of splitter candidates the heuristic scores per node.
 pub const CANDIDATES: usize = 5;
 /// Number of fragments the heuristic classifies against each candidate.
@@ -44,70 +48,160 @@ pub const SAMPLE: usize = 64;
 /// How many fragments of imbalance one split is worth to the heuristic.
 pub const SPLIT_WEIGHT: i64 = 8;
 
-struct Chunk<P> {
+/// A list of fragments in list order, as a hierarchy of bounding boxes: leaves hold up to
+/// [`CHUNK`] consecutive fragments, inner nodes up to [`FANOUT`] consecutive children. Boxes may
+/// be larger than their contents (after a fragment is taken out) but never smaller.
+enum Rope<P> {
+    Leaf {
+        lo: P,
+        hi: P,
+        items: Vec<FragmentId>,
+    },
+    Node {
+        lo: P,
+        hi: P,
+        len: usize,
+        kids: Vec<Rope<P>>,
+    },
+}
+
+impl<P: Point> Rope<P> {
+    /// A placeholder that owns no allocation.
+    fn empty() -> Rope<P> {
+        Rope::Leaf {
+            lo: P::splat_max(),
+            hi: P::splat_min(),
+            items: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Rope::Leaf { items, .. } => items.len(),
+            Rope::Node { len, .. } => *len,
+        }
+    }
+
+    fn bounds(&self) -> (P, P) {
+        match self {
+            Rope::Leaf { lo, hi, .. } | Rope::Node { lo, hi, .. } => (*lo, *hi),
+        }
+    }
+
+    /// An inner node over `kids` (in order), or the only kid, or nothing.
+    fn node(mut kids: Vec<Rope<P>>) -> Option<Rope<P>> {
+        match kids.len() {
+            0 => None,
+            1 => kids.pop(),
+            _ => {
+                let (mut lo, mut hi) = kids[0].bounds();
+                let mut len = 0;
+                for k in &kids {
+                    let (l, h) = k.bounds();
+                    lo = lo.min(l);
+                    hi = hi.max(h);
+                    len += k.len();
+                }
+                Some(Rope::Node { lo, hi, len, kids })
+            }
+        }
+    }
+
+    /// The balanced hierarchy over leaves given in order.
+    fn from_leaves(mut level: Vec<Rope<P>>) -> Option<Rope<P>> {
+        while level.len() > 1 {
+            let mut up = Vec::with_capacity(level.len().div_ceil(FANOUT));
+            let mut it = level.into_iter().peekable();
+            while it.peek().is_some() {
+                let group: Vec<Rope<P>> = it.by_ref().take(FANOUT).collect();
+                up.extend(Rope::node(group));
+            }
+            level = up;
+        }
+        level.pop()
+    }
+
+    /// The fragment at list position `pos`.
+    fn item_at(&self, mut pos: usize) -> Option<FragmentId> {
+        let mut cur = self;
+        loop {
+            match cur {
+                Rope::Leaf { items, .. } => return items.get(pos).copied(),
+                Rope::Node { kids, .. } => {
+                    let mut next = None;
+                    for k in kids {
+                        if pos < k.len() {
+                            next = Some(k);
+                            break;
+                        }
+                        pos -= k.len();
+                    }
+                    cur = next?;
+                }
+            }
+        }
+    }
+
+    /// Removes and returns the fragment at list position `pos`.
+    fn take_at(&mut self, mut pos: usize) -> Option<FragmentId> {
+        if pos >= self.len() {
+            return None;
+        }
+        let mut cur = self;
+        loop {
+            match cur {
+                Rope::Leaf { items, .. } => return Some(items.remove(pos)),
+                Rope::Node { len, kids, .. } => {
+                    *len -= 1;
+                    let mut i = 0;
+                    while pos >= kids[i].len() {
+                        pos -= kids[i].len();
+                        i += 1;
+                    }
+                    cur = &mut kids[i];
+                }
+            }
+        }
+    }
+}
+
+/// A leaf under construction.
+struct LeafBuilder<P> {
     lo: P,
     hi: P,
     items: Vec<FragmentId>,
 }
 
-/// A list under construction: full chunks plus the chunk being filled, in list order.
-struct ListBuilder<P> {
-    chunks: Vec<Chunk<P>>,
-    cur: Option<Chunk<P>>,
-}
-
-impl<P: Point> ListBuilder<P> {
+impl<P: Point> LeafBuilder<P> {
     fn new() -> Self {
-        ListBuilder {
-            chunks: Vec::new(),
-            cur: None,
+        LeafBuilder {
+            lo: P::splat_max(),
+            hi: P::splat_min(),
+            items: Vec::new(),
         }
     }
 
     fn push(&mut self, id: FragmentId, vertices: &[P]) {
-        let (mut lo, mut hi) = (vertices[0], vertices[0]);
-        for &v in &vertices[1..] {
-            lo = lo.min(v);
-            hi = hi.max(v);
+        for &v in vertices {
+            self.lo = self.lo.min(v);
+            self.hi = self.hi.max(v);
         }
-        match &mut self.cur {
-            Some(c) => {
-                c.lo = c.lo.min(lo);
-                c.hi = c.hi.max(hi);
-                c.items.push(id);
-            }
-            None => {
-                let mut items = Vec::with_capacity(CHUNK);
-                items.push(id);
-                self.cur = Some(Chunk { lo, hi, items });
-            }
-        }
-        if self.cur.as_ref().is_some_and(|c| c.items.len() >= CHUNK) {
-            self.chunks.extend(self.cur.take());
+        self.items.push(id);
+    }
+
+    fn with_items(items: Vec<FragmentId>) -> Self {
+        LeafBuilder {
+            items,
+            ..LeafBuilder::new()
         }
     }
 
-    /// Appends a whole chunk (merging it into the chunk being filled when both fit in one).
-    fn push_chunk(&mut self, c: Chunk<P>) {
-        match &mut self.cur {
-            Some(cur) if cur.items.len() + c.items.len() <= CHUNK => {
-                cur.lo = cur.lo.min(c.lo);
-                cur.hi = cur.hi.max(c.hi);
-                cur.items.extend_from_slice(&c.items);
-            }
-            _ => {
-                self.chunks.extend(self.cur.take());
-                self.cur = Some(c);
-            }
-        }
-        if self.cur.as_ref().is_some_and(|c| c.items.len() >= CHUNK) {
-            self.chunks.extend(self.cur.take());
-        }
-    }
-
-    fn finish(mut self) -> Vec<Chunk<P>> {
-        self.chunks.extend(self.cur.take());
-        self.chunks
+    fn finish(self) -> Option<Rope<P>> {
+        (!self.items.is_empty()).then_some(Rope::Leaf {
+            lo: self.lo,
+            hi: self.hi,
+            items: self.items,
+        })
     }
 }
 
@@ -119,7 +213,7 @@ enum Slot {
 }
 
 struct Job<P> {
-    list: Vec<Chunk<P>>,
+    list: Rope<P>,
     slot: Slot,
     depth: usize,
 }
@@ -140,7 +234,7 @@ impl<P: Point> Tree<P> {
         Self::build_impl(input, order, progress, true)
     }
 
-    /// The same build without the chunk-box shortcut: every fragment is classified vertex by
+    /// The same build without the box shortcut: every fragment is classified vertex by
     /// vertex. Slow (n^2 / 2 classifications for a convex mesh); for tests that check the
     /// shortcut changes nothing.
     #[doc(hidden)]
@@ -169,7 +263,8 @@ impl<P: Point> Tree<P> {
             thickness: eps,
             order,
         };
-        let mut first = ListBuilder::new();
+        let mut leaves = Vec::new();
+        let mut leaf = LeafBuilder::new();
         for (i, p) in input.iter().enumerate() {
             let plane = P::plane_through(&p.vertices);
             t.planes.push(plane);
@@ -178,8 +273,12 @@ impl<P: Point> Tree<P> {
                 continue;
             }
             let id = t.push_fragment(p.name.clone(), i, &p.vertices);
-            first.push(id, &p.vertices);
+            leaf.push(id, &p.vertices);
+            if leaf.items.len() == CHUNK {
+                leaves.extend(std::mem::replace(&mut leaf, LeafBuilder::new()).finish());
+            }
         }
+        leaves.extend(leaf.finish());
         let mut b = Builder {
             eps,
             clear: if boxes {
@@ -188,14 +287,18 @@ impl<P: Point> Tree<P> {
                 f64::INFINITY
             },
             dist: Vec::new(),
+            classes: Vec::new(),
             fbuf: Vec::new(),
             bbuf: Vec::new(),
         };
-        let mut stack = vec![Job {
-            list: first.finish(),
-            slot: Slot::Root,
-            depth: 1,
-        }];
+        let mut stack: Vec<Job<P>> = Rope::from_leaves(leaves)
+            .map(|list| Job {
+                list,
+                slot: Slot::Root,
+                depth: 1,
+            })
+            .into_iter()
+            .collect();
         while let Some(job) = stack.pop() {
             let Job { list, slot, depth } = job;
             let Some((id, front, back)) = b.node(&mut t, list, order, depth) else {
@@ -211,16 +314,16 @@ impl<P: Point> Tree<P> {
                 progress(t.nodes.len());
             }
             // Back first so that the front subtree is popped (and numbered) first: preorder ids.
-            if !back.is_empty() {
+            if let Some(list) = back {
                 stack.push(Job {
-                    list: back,
+                    list,
                     slot: Slot::Back(id),
                     depth: depth + 1,
                 });
             }
-            if !front.is_empty() {
+            if let Some(list) = front {
                 stack.push(Job {
-                    list: front,
+                    list,
                     slot: Slot::Front(id),
                     depth: depth + 1,
                 });
@@ -268,31 +371,30 @@ impl<P: Point> Tree<P> {
 
 struct Builder<P> {
     eps: f64,
-    /// eps plus the rounding margin a chunk's box must clear to be classified whole.
+    /// eps plus the rounding margin a box must clear to go to one side whole.
     clear: f64,
     dist: Vec<f64>,
+    classes: Vec<(FragmentId, Class)>,
     fbuf: Vec<P>,
     bbuf: Vec<P>,
 }
 
-type Lists<P> = (NodeId, Vec<Chunk<P>>, Vec<Chunk<P>>);
+type Lists<P> = (NodeId, Option<Rope<P>>, Option<Rope<P>>);
 
 impl<P: Point> Builder<P> {
     /// Makes the node of one list; returns its id and its front and back lists.
     fn node(
         &mut self,
         t: &mut Tree<P>,
-        mut list: Vec<Chunk<P>>,
+        mut list: Rope<P>,
         order: BuildOrder,
         depth: usize,
     ) -> Option<Lists<P>> {
-        let splitter = match order {
-            BuildOrder::Textbook => take_at(&mut list, 0)?,
-            BuildOrder::Heuristic => {
-                let pos = self.best_candidate(t, &list)?;
-                take_at(&mut list, pos)?
-            }
+        let pos = match order {
+            BuildOrder::Textbook => 0,
+            BuildOrder::Heuristic => self.best_candidate(t, &list)?,
         };
+        let splitter = list.take_at(pos)?;
         let plane = t.planes[t.fragments[splitter].source].expect("fragments have planes");
         let id = t.nodes.len();
         t.nodes.push(Node {
@@ -302,46 +404,131 @@ impl<P: Point> Builder<P> {
             back: None,
             depth,
         });
-        let mut front = ListBuilder::new();
-        let mut back = ListBuilder::new();
-        for chunk in list {
-            if chunk.items.is_empty() {
-                continue;
-            }
-            let (lo, hi) = plane.box_range(chunk.lo, chunk.hi);
-            if lo > self.clear {
-                front.push_chunk(chunk);
-                continue;
-            }
-            if hi < -self.clear {
-                back.push_chunk(chunk);
-                continue;
-            }
-            for f in chunk.items {
-                self.place(t, id, &plane, f, &mut front, &mut back);
-            }
-        }
-        Some((id, front.finish(), back.finish()))
+        let (front, back) = self.partition(t, id, &plane, list);
+        Some((id, front, back))
     }
 
-    /// Classifies fragment `f` against the plane of node `id` and puts it (or its two parts)
-    /// where it belongs.
-    fn place(
+    /// Splits a list into its front and back parts against node `id`'s plane (coplanar
+    /// fragments join the node), keeping list order and the hierarchy's shape: a box that
+    /// clears the thick plane moves whole. Recursion depth is the hierarchy's height (a
+    /// partition never adds levels): log_FANOUT(n / CHUNK) + 1, 6 for 100,000 fragments.
+    fn partition(
         &mut self,
         t: &mut Tree<P>,
         id: NodeId,
         plane: &Plane<P>,
+        list: Rope<P>,
+    ) -> (Option<Rope<P>>, Option<Rope<P>>) {
+        if list.len() == 0 {
+            return (None, None);
+        }
+        let (lo, hi) = list.bounds();
+        let (dmin, dmax) = plane.box_range(lo, hi);
+        if dmin > self.clear {
+            return (Some(list), None);
+        }
+        if dmax < -self.clear {
+            return (None, Some(list));
+        }
+        // Opening a box: each side is the same hierarchy filtered. The larger side of a leaf
+        // (the back side of a node, unless its first non-empty result is front only) keeps the
+        // existing vector, so a chain's long list moves down the tree without reallocation.
+        match list {
+            Rope::Leaf { mut items, .. } => {
+                let keep_front = self.classify_leaf(t, id, plane, &items);
+                let classes = std::mem::take(&mut self.classes);
+                items.clear();
+                let mut kept = LeafBuilder::with_items(items);
+                let mut other = LeafBuilder::new();
+                for &(f, class) in &classes {
+                    for (front, g) in self.place(t, plane, f, class).into_iter().flatten() {
+                        let v = t.vertices_raw(g);
+                        if front == keep_front {
+                            kept.push(g, v);
+                        } else {
+                            other.push(g, v);
+                        }
+                    }
+                }
+                self.classes = classes;
+                let (kept, other) = (kept.finish(), other.finish());
+                if keep_front {
+                    (kept, other)
+                } else {
+                    (other, kept)
+                }
+            }
+            Rope::Node { mut kids, .. } => {
+                let mut keep_front: Option<bool> = None;
+                let mut other = Vec::new();
+                let mut w = 0;
+                for r in 0..kids.len() {
+                    let k = std::mem::replace(&mut kids[r], Rope::empty());
+                    let (f, b) = self.partition(t, id, plane, k);
+                    let keep = *keep_front.get_or_insert(f.is_some() && b.is_none());
+                    let (kept, oth) = if keep { (f, b) } else { (b, f) };
+                    if let Some(k) = kept {
+                        kids[w] = k;
+                        w += 1;
+                    }
+                    other.extend(oth);
+                }
+                kids.truncate(w);
+                let (kept, other) = (Rope::node(kids), Rope::node(other));
+                if keep_front == Some(true) { (kept, other) } else { (other, kept) }
+            }
+        }
+    }
+
+    /// Classifies every fragment of a leaf into `self.classes` (fragment, class), in order;
+    /// returns whether the front side is the larger (the one to keep the leaf's vector).
+    /// Coplanar fragments join node `id` here.
+    fn classify_leaf(
+        &mut self,
+        t: &mut Tree<P>,
+        id: NodeId,
+        plane: &Plane<P>,
+        items: &[FragmentId],
+    ) -> bool {
+        let out = &mut self.classes;
+        out.clear();
+        let (mut nf, mut nb) = (0, 0);
+        for &f in items {
+            let c = classify(t.vertices_raw(f), plane, self.eps, &mut self.dist);
+            match c {
+                Class::Coplanar => {
+                    t.nodes[id].fragments.push(f);
+                    continue;
+                }
+                Class::Front => nf += 1,
+                Class::Back => nb += 1,
+                Class::Straddling => {
+                    nf += 1;
+                    nb += 1;
+                }
+            }
+            out.push((f, c));
+        }
+        nf > nb
+    }
+
+    /// Where fragment `f` of class `class` goes: up to two (is_front, fragment) entries, its
+    /// two parts when it straddles the plane (then split here and named `f`/`b`).
+    fn place(
+        &mut self,
+        t: &mut Tree<P>,
+        plane: &Plane<P>,
         f: FragmentId,
-        front: &mut ListBuilder<P>,
-        back: &mut ListBuilder<P>,
-    ) {
-        let (start, len) = (t.fragments[f].start, t.fragments[f].len);
-        let v = &t.store[start..start + len];
-        match classify(v, plane, self.eps, &mut self.dist) {
-            Class::Coplanar => t.nodes[id].fragments.push(f),
-            Class::Front => front.push(f, v),
-            Class::Back => back.push(f, v),
+        class: Class,
+    ) -> [Option<(bool, FragmentId)>; 2] {
+        match class {
+            Class::Front => [Some((true, f)), None],
+            Class::Back => [Some((false, f)), None],
+            Class::Coplanar => [None, None],
             Class::Straddling => {
+                let (start, len) = (t.fragments[f].start, t.fragments[f].len);
+                let v = &t.store[start..start + len];
+                classify(v, plane, self.eps, &mut self.dist);
                 self.fbuf.clear();
                 self.bbuf.clear();
                 split(v, &self.dist, self.eps, &mut self.fbuf, &mut self.bbuf);
@@ -351,25 +538,24 @@ impl<P: Point> Builder<P> {
                 let idf = t.push_fragment(nf, source, &self.fbuf);
                 let idb = t.push_fragment(nb, source, &self.bbuf);
                 t.splits += 1;
-                front.push(idf, &self.fbuf);
-                back.push(idb, &self.bbuf);
+                [Some((true, idf)), Some((false, idb))]
             }
         }
     }
 
     /// The list position of the heuristic's splitter.
-    fn best_candidate(&mut self, t: &Tree<P>, list: &[Chunk<P>]) -> Option<usize> {
-        let n: usize = list.iter().map(|c| c.items.len()).sum();
+    fn best_candidate(&mut self, t: &Tree<P>, list: &Rope<P>) -> Option<usize> {
+        let n = list.len();
         if n == 0 {
             return None;
         }
         let k = CANDIDATES.min(n);
         let s = SAMPLE.min(n);
-        let sample: Vec<FragmentId> = (0..s).filter_map(|j| item_at(list, j * n / s)).collect();
+        let sample: Vec<FragmentId> = (0..s).filter_map(|j| list.item_at(j * n / s)).collect();
         let mut best: Option<(i64, usize)> = None;
         for i in 0..k {
             let pos = i * n / k;
-            let Some(cand) = item_at(list, pos) else {
+            let Some(cand) = list.item_at(pos) else {
                 continue;
             };
             let plane = t.planes[t.fragments[cand].source].expect("fragments have planes");
@@ -404,26 +590,4 @@ impl<P: Point> Tree<P> {
         let fr = &self.fragments[f];
         &self.store[fr.start..fr.start + fr.len]
     }
-}
-
-/// The fragment at list position `pos`.
-fn item_at<P>(list: &[Chunk<P>], mut pos: usize) -> Option<FragmentId> {
-    for c in list {
-        if pos < c.items.len() {
-            return Some(c.items[pos]);
-        }
-        pos -= c.items.len();
-    }
-    None
-}
-
-/// Removes and returns the fragment at list position `pos` (the chunk's box stays a superset).
-fn take_at<P>(list: &mut [Chunk<P>], mut pos: usize) -> Option<FragmentId> {
-    for c in list.iter_mut() {
-        if pos < c.items.len() {
-            return Some(c.items.remove(pos));
-        }
-        pos -= c.items.len();
-    }
-    None
 }

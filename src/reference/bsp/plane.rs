@@ -20,6 +20,16 @@ pub trait Point: Copy + PartialEq + fmt::Debug + Send + Sync + 'static {
     const CLOSED: bool;
     /// Number of coordinates.
     const DIM: usize;
+    /// Every coordinate `x`.
+    fn splat(x: f64) -> Self;
+    /// The identity of `min` (every coordinate +inf).
+    fn splat_max() -> Self {
+        Self::splat(f64::INFINITY)
+    }
+    /// The identity of `max` (every coordinate -inf).
+    fn splat_min() -> Self {
+        Self::splat(f64::NEG_INFINITY)
+    }
     fn dot(self, o: Self) -> f64;
     fn sub(self, o: Self) -> Self;
     fn add(self, o: Self) -> Self;
@@ -39,6 +49,9 @@ pub trait Point: Copy + PartialEq + fmt::Debug + Send + Sync + 'static {
 impl Point for DVec3 {
     const CLOSED: bool = true;
     const DIM: usize = 3;
+    fn splat(x: f64) -> Self {
+        DVec3::splat(x)
+    }
     fn dot(self, o: Self) -> f64 {
         DVec3::dot(self, o)
     }
@@ -81,8 +94,16 @@ impl Point for DVec3 {
             let pivot = (0..3)
                 .max_by(|&a, &b| len(a).total_cmp(&len(b)))
                 .unwrap_or(2);
+            // Whether there is a plane at all is decided by SPEC's own formula, as
+            // `Triangle::face_normal` does, so the BSP skips exactly the triangles the renderers
+            // draw nothing for.
+            let spec = (v[0] - v[2]).cross(v[1] - v[2]);
+            if spec == DVec3::ZERO {
+                return None;
+            }
             let (p, q, r) = (v[pivot], v[(pivot + 1) % 3], v[(pivot + 2) % 3]);
-            (q - p).cross(r - p)
+            let n = (q - p).cross(r - p);
+            if n == DVec3::ZERO { spec } else { n }
         } else {
             // Newell's method about the centroid, for convex polygons of more than 3 vertices.
             let c = v.iter().copied().sum::<DVec3>() / v.len() as f64;
@@ -100,6 +121,9 @@ impl Point for DVec3 {
 impl Point for DVec2 {
     const CLOSED: bool = false;
     const DIM: usize = 2;
+    fn splat(x: f64) -> Self {
+        DVec2::splat(x)
+    }
     fn dot(self, o: Self) -> f64 {
         DVec2::dot(self, o)
     }
