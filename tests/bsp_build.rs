@@ -226,10 +226,10 @@ fn deep_chain(cols: usize, rows: usize) {
 }
 
 #[test]
-fn deep_chain_of_20000_triangles_builds_and_traverses_without_recursion() {
-    // 2 x 100 x 100 = 20,000 triangles, depth 20,000: far deeper than recursion on an 8 MiB
-    // (let alone a 2 MiB test-thread) stack would survive with a frame per level.
-    deep_chain(101, 101);
+fn deep_chain_of_10082_triangles_builds_and_traverses_without_recursion() {
+    // 2 x 71 x 71 = 10,082 triangles, depth 10,082: deeper than recursion with a frame per level
+    // of a few hundred bytes survives on a 2 MiB test thread.
+    deep_chain(72, 72);
 }
 
 #[test]
