@@ -3,7 +3,8 @@
 //! - valid painter's order: along every ray, a fragment drawn later is never behind one drawn
 //!   earlier, except where both hits lie within the plane thickness of the plane that ordered
 //!   them (their lowest common ancestor node: the thick plane is exactly where the tree cannot
-//!   tell the two apart), so the last fragment drawn over a sample is its nearest hit;
+//!   tell the two apart) or the earlier hit is at the eye itself (clipped by any near plane), so
+//!   the last fragment drawn over a sample is its nearest hit;
 //! - no cracks: the fragments of a split polygon cover exactly the points of the polygon, except
 //!   within the split rounding of their edges.
 
@@ -97,6 +98,11 @@ fn first_inversion_of(
                 let near = |p: DVec3| plane.distance(p).abs() <= slack;
                 if near(ha.point) && near(hb.point) {
                     continue; // a tie the thick plane cannot order: named, excused
+                }
+                if (ha.point - eye).length() <= slack {
+                    // The eye lies on this fragment (an eye on a node's plane sees it edge-on
+                    // everywhere else): a hit at the eye is clipped by any near plane.
+                    continue;
                 }
                 return Some(Inversion {
                     ray: (eye, dir),
