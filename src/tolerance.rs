@@ -37,17 +37,19 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 /// plane; a polygon with every vertex on it is coplanar and joins the node.
 ///
 /// Derivation: the signed distance n.p - d of a vertex costs 5 operations on terms of size
-/// <= S (|n| = 1, |d| <= S): error <= gamma(5) 2S. The plane's own normal comes from the edges at
-/// the pivot vertex; their rounding (u S each) tilts the normal by about gamma(8) S kappa / |e|,
-/// kappa = 1 / sin(pivot angle), which moves the polygon's other vertices (at distance <= |e|)
-/// off its computed plane by gamma(8) S kappa. With a factor 2 of margin and kappa up to 2^9 = 512
-/// (pivot angles down to 0.11 degrees): 2 x 8 x 2^-53 x 2^9 = 2^-40 ~= 9.1e-13 (the distance's own
-/// gamma(5) 2S ~= 1.1e-15 is negligible beside it).
+/// <= S (|n| = 1, |d| <= S): error <= gamma(5) 2S. The plane's own normal is the cross product of
+/// the two shorter edges (at the vertex opposite the longest edge L); their rounding (u S each,
+/// then gamma(3) in the product) tilts the normal by about gamma(4) S 2L / (2 area), which moves
+/// the polygon's vertices (at distance <= L) off its computed plane by gamma(4) S rho, where
+/// rho = L^2 / (2 area) is the aspect ratio (2/sqrt 3 for an equilateral triangle). With a factor 2
+/// of margin and rho up to 2^10 = 1024 (a triangle 1000 times longer than high):
+/// 2 x 4 x 2^-53 x 2^10 = 2^-40 ~= 9.1e-13 (the distance's own gamma(5) 2S ~= 1.1e-15 is
+/// negligible beside it). Needles beyond that are still handled: each node adds its source's
+/// measured flatness to this thickness (`Node::thickness`).
 /// Exactly-coplanar neighbours (the two triangles of a quad, mesh fans) thus join one node.
 /// Why not larger: deliberate offsets of 1e-9 S (stacked decals, nearly coplanar layers) are
 /// 1000 x thicker than this and are classified by side, so painter's order still matches the
-/// z-buffer there. Skinnier triangles than kappa = 512 are not an error: at worst an exactly
-/// coplanar neighbour is split into two slivers instead of joining the node.
+/// z-buffer there.
 pub const BSP_PLANE_THICKNESS_REL: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// Margin (relative to S) by which a bounding box of fragments must clear the thick plane for

@@ -10,7 +10,7 @@
 
 mod bsp_support;
 
-use bsp_support::{Hit, Rng, edge_distance, hit, lca, named, node_of, parents};
+use bsp_support::{Hit, Rng, edge_distance, hit, kappa, lca, named, node_of, parents};
 use glam::DVec3;
 use phong_oracle::reference::bsp::{BuildOrder, Tree};
 use phong_oracle::tolerance::{BSP_RAY_HIT_REL, BSP_SPLIT_POINT_REL};
@@ -49,6 +49,7 @@ struct Inversion {
     t_earlier: f64,
     t_later: f64,
     slack: f64,
+    detail: String,
 }
 
 /// Casts `rays` from `eye` and returns the first unexcused inversion of the tree's order.
@@ -73,13 +74,12 @@ fn first_inversion_of(
     let par = parents(tree);
     let at = node_of(tree);
     let s = tree.size();
-    let eps = tree.thickness().max(tree.eye_thickness(eye));
     for &dir in rays {
+        // Hits within the split rounding of a fragment's edge are edge samples: named, left out.
+        let band = 4.0 * BSP_SPLIT_POINT_REL * s;
         let hits: Vec<(usize, Hit)> = (0..tree.fragments().len())
-            .filter_map(|f| {
-                let plane = tree.source_plane(tree.fragment(f).source)?;
-                hit(tree.vertices(f), &plane, eye, dir, 0.0).map(|h| (f, h))
-            })
+            .filter_map(|f| hit(tree.vertices(f), eye, dir).map(|h| (f, h)))
+            .filter(|(_, h)| h.edge > band)
             .collect();
         for &(a, ha) in &hits {
             for &(b, hb) in &hits {
@@ -92,12 +92,19 @@ fn first_inversion_of(
                     continue;
                 }
                 let c = lca(&par, |n| tree.node(n).depth, at[a], at[b]);
-                let plane = tree.node(c).plane;
-                let round = BSP_RAY_HIT_REL * (s + eye.length()) * (1.0 / ha.cos + 1.0 / hb.cos);
-                let slack = eps + round;
+                let node = tree.node(c);
+                let plane = node.plane;
+                // The hit points' rounding: the ray-plane solve (tolerance::BSP_RAY_HIT_REL,
+                // magnified by 1 / cos) times the hit triangle's conditioning kappa.
+                let reach = BSP_RAY_HIT_REL * (s + eye.length());
+                let round = reach * (ha.kappa / ha.cos + hb.kappa / hb.cos);
+                let slack = node.thickness.max(tree.eye_thickness(eye)) + round;
                 let near = |p: DVec3| plane.distance(p).abs() <= slack;
                 if near(ha.point) && near(hb.point) {
                     continue; // a tie the thick plane cannot order: named, excused
+                }
+                if (hb.t - ha.t) * dir.length() <= round {
+                    continue; // closer than the hits can be placed: a depth tie, named
                 }
                 if (ha.point - eye).length() <= slack {
                     // The eye lies on this fragment (an eye on a node's plane sees it edge-on
@@ -111,6 +118,16 @@ fn first_inversion_of(
                     t_earlier: ha.t,
                     t_later: hb.t,
                     slack,
+                    detail: format!(
+                        "deciding node {} (eye {:?}, eye distance {:e}); hits at distances {:e} / {:e} from its plane; nodes {} / {}",
+                        tree.node_name(c),
+                        tree.eye_side(c, eye),
+                        plane.distance(eye),
+                        plane.distance(ha.point),
+                        plane.distance(hb.point),
+                        tree.node_name(at[a]),
+                        tree.node_name(at[b]),
+                    ) + &format!(" plane t: {:?} / {:?}; kappas {} {}; earlier's vertices {:?}", tree.source_plane(tree.fragment(a).source).map(|p| (p.offset - p.normal.dot(eye)) / p.normal.dot(dir)), tree.source_plane(tree.fragment(b).source).map(|p| (p.offset - p.normal.dot(eye)) / p.normal.dot(dir)), ha.kappa, hb.kappa, tree.vertices(a)) + &format!(" later's vertices {:?} at distances {:?}; edge {:e} cos {:e}", tree.vertices(b), tree.vertices(b).iter().map(|p| plane.distance(*p)).collect::<Vec<_>>(), hb.edge, hb.cos),
                 });
             }
         }
@@ -142,8 +159,8 @@ fn check_painter(tris: Vec<[DVec3; 3]>, eye: DVec3, order: BuildOrder, seed: u64
     if let Some(i) = first_inversion(&tree, eye, &rays) {
         prop_assert!(
             false,
-            "{} drawn before {} but nearer along ray {:?}: t {} vs {}, difference {:e}, tie slack {:e}",
-            i.earlier, i.later, i.ray, i.t_earlier, i.t_later, i.t_later - i.t_earlier, i.slack
+            "{} drawn before {} but nearer along ray {:?}: t {} vs {}, difference {:e}, tie slack {:e}; {}",
+            i.earlier, i.later, i.ray, i.t_earlier, i.t_later, i.t_later - i.t_earlier, i.slack, i.detail
         );
     }
     Ok(())
@@ -181,10 +198,10 @@ proptest! {
             let Some(plane) = tree.source_plane(src) else { continue };
             let frags: Vec<usize> = (0..tree.fragments().len()).filter(|&f| tree.fragment(f).source == src).collect();
             let v = &poly.vertices;
-            // Fragment vertices lie on the source's plane (for triangles no skinnier than the
-            // plane thickness's derivation covers, kappa <= 512: a needle's computed plane is
-            // itself tilted off its vertices) and inside it.
-            let well_shaped = kappa(v) <= 512.0;
+            // Fragment vertices lie on the source's plane (for triangles no thinner than the
+            // plane thickness's derivation covers, aspect ratio <= 1024: a needle's computed
+            // plane is itself tilted off its vertices) and inside it.
+            let well_shaped = kappa(v) <= 1024.0;
             for &f in &frags {
                 for &p in tree.vertices(f) {
                     prop_assert!(!well_shaped || plane.distance(p).abs() <= band + tree.thickness(), "fragment {} vertex off the source plane by {:e} (bound {:e})", tree.fragment(f).name, plane.distance(p), band + tree.thickness());
@@ -217,14 +234,6 @@ proptest! {
             }
         }
     }
-}
-
-/// 1 / sin of the angle at the vertex opposite the longest edge (the plane's conditioning).
-fn kappa(v: &[DVec3]) -> f64 {
-    let len = |i: usize| (v[(i + 1) % 3] - v[(i + 2) % 3]).length();
-    let i = (0..3).max_by(|&a, &b| len(a).total_cmp(&len(b))).unwrap_or(0);
-    let (e1, e2) = (v[(i + 1) % 3] - v[i], v[(i + 2) % 3] - v[i]);
-    e1.length() * e2.length() / e1.cross(e2).length()
 }
 
 #[test]

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use glam::DVec3;
-use phong_oracle::reference::bsp::{InputPolygon, NodeId, Plane, Point, Tree};
+use phong_oracle::reference::bsp::{InputPolygon, NodeId, Point, Tree};
 
 pub fn named(tris: Vec<[DVec3; 3]>) -> Vec<InputPolygon<DVec3>> {
     tris.into_iter()
@@ -134,31 +134,75 @@ pub fn soup(n: usize, size: f64, seed: u64) -> Vec<[DVec3; 3]> {
 pub struct Hit {
     pub t: f64,
     pub point: DVec3,
-    /// |cos| of the angle between the ray and the plane's normal.
+    /// |cos| of the angle between the ray and the hit triangle's normal.
     pub cos: f64,
-    /// Signed distance of the hit point to the nearest edge, in the plane (> 0 inside).
+    /// Distance of the hit point to the polygon's nearest edge (the hit is inside).
     pub edge: f64,
+    /// Conditioning of the hit triangle: its aspect ratio ([`kappa`]; 1.15 for an equilateral
+    /// triangle, 1e7 and more for needles): how much rounding in its vertices moves where a ray
+    /// meets it.
+    pub kappa: f64,
 }
 
-/// The ray's hit with the convex polygon `v` (in the orientation of `plane`, counter-clockwise
-/// seen from its front), if the hit is at t > 0 and inside or within `slack` of the boundary.
-pub fn hit(v: &[DVec3], plane: &Plane<DVec3>, o: DVec3, dir: DVec3, slack: f64) -> Option<Hit> {
-    let den = plane.normal.dot(dir);
-    if den == 0.0 {
-        return None;
+/// The ray's hit with the convex polygon `v`, drawn as the renderer draws it (a fan of
+/// triangles from v[0]): Moller-Trumbore on each fan triangle, strictly inside. The hit point is
+/// the barycentric combination of the triangle's vertices (not o + t dir), so its distance to any
+/// plane is the same combination of the vertices' distances: a needle's ill-conditioned plane
+/// cannot move it off the polygon. `edge` is its 3D distance to the polygon's nearest edge.
+pub fn hit(v: &[DVec3], o: DVec3, dir: DVec3) -> Option<Hit> {
+    for i in 1..v.len().saturating_sub(1) {
+        let (a, b, c) = (v[0], v[i], v[i + 1]);
+        let (e1, e2) = (b - a, c - a);
+        let pv = dir.cross(e2);
+        let det = e1.dot(pv);
+        if det == 0.0 || !det.is_finite() {
+            continue;
+        }
+        let tv = o - a;
+        let u = tv.dot(pv) / det;
+        let qv = tv.cross(e1);
+        let w = dir.dot(qv) / det;
+        if !(u > 0.0 && w > 0.0 && u + w < 1.0) {
+            continue;
+        }
+        let point = a * (1.0 - u - w) + b * u + c * w;
+        let t = (point - o).dot(dir) / dir.length_squared();
+        if !(t > 0.0) {
+            continue;
+        }
+        let n = e1.cross(e2);
+        return Some(Hit {
+            t,
+            point,
+            cos: n.dot(dir).abs() / (n.length() * dir.length()),
+            edge: edge_gap(v, point),
+            kappa: kappa(&[a, b, c]),
+        });
     }
-    let t = (plane.offset - plane.normal.dot(o)) / den;
-    if !(t > 0.0) {
-        return None;
+    None
+}
+
+/// The aspect ratio rho = L^2 / (2 area) of a triangle (L its longest edge; 2 / sqrt 3 for an
+/// equilateral one): how much a rounding of its vertices tilts its plane and moves where a ray
+/// meets it (see tolerance::BSP_PLANE_THICKNESS_REL). Infinite for a degenerate triangle.
+pub fn kappa(v: &[DVec3]) -> f64 {
+    let l2 = (0..3)
+        .map(|i| (v[(i + 1) % 3] - v[i]).length_squared())
+        .fold(0.0, f64::max);
+    l2 / (v[1] - v[0]).cross(v[2] - v[0]).length()
+}
+
+/// The 3D distance from `p` to the nearest edge segment of polygon `v`.
+pub fn edge_gap(v: &[DVec3], p: DVec3) -> f64 {
+    let mut m = f64::INFINITY;
+    for i in 0..v.len() {
+        let (a, b) = (v[i], v[(i + 1) % v.len()]);
+        let e = b - a;
+        let l2 = e.length_squared();
+        let t = if l2 > 0.0 { ((p - a).dot(e) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        m = m.min((a + e * t - p).length());
     }
-    let p = o + dir * t;
-    let e = edge_distance(v, plane.normal, p);
-    (e >= -slack).then_some(Hit {
-        t,
-        point: p,
-        cos: den.abs() / dir.length(),
-        edge: e,
-    })
+    m
 }
 
 /// The smallest signed distance (positive inside) from `p` to the edges of the convex polygon

@@ -256,6 +256,7 @@ impl<P: Point> Tree<P> {
             fragments: Vec::new(),
             store: Vec::new(),
             planes: Vec::with_capacity(input.len()),
+            flatness: Vec::with_capacity(input.len()),
             skipped: Vec::new(),
             splits: 0,
             depth: 0,
@@ -268,10 +269,13 @@ impl<P: Point> Tree<P> {
         for (i, p) in input.iter().enumerate() {
             let plane = P::plane_through(&p.vertices);
             t.planes.push(plane);
-            if plane.is_none() {
+            let Some(pl) = plane else {
+                t.flatness.push(0.0);
                 t.skipped.push(i);
                 continue;
-            }
+            };
+            let flat = p.vertices.iter().map(|&v| pl.distance(v).abs()).fold(0.0, f64::max);
+            t.flatness.push(flat);
             let id = t.push_fragment(p.name.clone(), i, &p.vertices);
             leaf.push(id, &p.vertices);
             if leaf.items.len() == CHUNK {
@@ -281,8 +285,8 @@ impl<P: Point> Tree<P> {
         leaves.extend(leaf.finish());
         let mut b = Builder {
             eps,
-            clear: if boxes {
-                eps + BSP_BOX_MARGIN_REL * size
+            margin: if boxes {
+                BSP_BOX_MARGIN_REL * size
             } else {
                 f64::INFINITY
             },
@@ -371,12 +375,22 @@ impl<P: Point> Tree<P> {
 
 struct Builder<P> {
     eps: f64,
-    /// eps plus the rounding margin a box must clear to go to one side whole.
-    clear: f64,
+    /// The rounding margin a box must clear beyond the node's thickness to go to one side whole
+    /// (infinite: never, for the naive build).
+    margin: f64,
     dist: Vec<f64>,
     classes: Vec<(FragmentId, Class)>,
     fbuf: Vec<P>,
     bbuf: Vec<P>,
+}
+
+/// The plane a list is being partitioned by: node `id`'s, with its thickness.
+struct Cut<P> {
+    id: NodeId,
+    plane: Plane<P>,
+    eps: f64,
+    /// eps plus the box margin.
+    clear: f64,
 }
 
 type Lists<P> = (NodeId, Option<Rope<P>>, Option<Rope<P>>);
@@ -395,16 +409,25 @@ impl<P: Point> Builder<P> {
             BuildOrder::Heuristic => self.best_candidate(t, &list)?,
         };
         let splitter = list.take_at(pos)?;
-        let plane = t.planes[t.fragments[splitter].source].expect("fragments have planes");
+        let source = t.fragments[splitter].source;
+        let plane = t.planes[source].expect("fragments have planes");
+        let thickness = self.eps + t.flatness[source];
         let id = t.nodes.len();
         t.nodes.push(Node {
             plane,
+            thickness,
             fragments: vec![splitter],
             front: None,
             back: None,
             depth,
         });
-        let (front, back) = self.partition(t, id, &plane, list);
+        let cut = Cut {
+            id,
+            plane,
+            eps: thickness,
+            clear: thickness + self.margin,
+        };
+        let (front, back) = self.partition(t, &cut, list);
         Some((id, front, back))
     }
 
@@ -415,19 +438,19 @@ impl<P: Point> Builder<P> {
     fn partition(
         &mut self,
         t: &mut Tree<P>,
-        id: NodeId,
-        plane: &Plane<P>,
+        cut: &Cut<P>,
         list: Rope<P>,
     ) -> (Option<Rope<P>>, Option<Rope<P>>) {
+        let plane = &cut.plane;
         if list.len() == 0 {
             return (None, None);
         }
         let (lo, hi) = list.bounds();
         let (dmin, dmax) = plane.box_range(lo, hi);
-        if dmin > self.clear {
+        if dmin > cut.clear {
             return (Some(list), None);
         }
-        if dmax < -self.clear {
+        if dmax < -cut.clear {
             return (None, Some(list));
         }
         // Opening a box: each side is the same hierarchy filtered. The larger side of a leaf
@@ -435,13 +458,13 @@ impl<P: Point> Builder<P> {
         // existing vector, so a chain's long list moves down the tree without reallocation.
         match list {
             Rope::Leaf { mut items, .. } => {
-                let keep_front = self.classify_leaf(t, id, plane, &items);
+                let keep_front = self.classify_leaf(t, cut, &items);
                 let classes = std::mem::take(&mut self.classes);
                 items.clear();
                 let mut kept = LeafBuilder::with_items(items);
                 let mut other = LeafBuilder::new();
                 for &(f, class) in &classes {
-                    for (front, g) in self.place(t, plane, f, class).into_iter().flatten() {
+                    for (front, g) in self.place(t, cut, f, class).into_iter().flatten() {
                         let v = t.vertices_raw(g);
                         if front == keep_front {
                             kept.push(g, v);
@@ -464,7 +487,7 @@ impl<P: Point> Builder<P> {
                 let mut w = 0;
                 for r in 0..kids.len() {
                     let k = std::mem::replace(&mut kids[r], Rope::empty());
-                    let (f, b) = self.partition(t, id, plane, k);
+                    let (f, b) = self.partition(t, cut, k);
                     let keep = *keep_front.get_or_insert(f.is_some() && b.is_none());
                     let (kept, oth) = if keep { (f, b) } else { (b, f) };
                     if let Some(k) = kept {
@@ -483,21 +506,15 @@ impl<P: Point> Builder<P> {
     /// Classifies every fragment of a leaf into `self.classes` (fragment, class), in order;
     /// returns whether the front side is the larger (the one to keep the leaf's vector).
     /// Coplanar fragments join node `id` here.
-    fn classify_leaf(
-        &mut self,
-        t: &mut Tree<P>,
-        id: NodeId,
-        plane: &Plane<P>,
-        items: &[FragmentId],
-    ) -> bool {
+    fn classify_leaf(&mut self, t: &mut Tree<P>, cut: &Cut<P>, items: &[FragmentId]) -> bool {
         let out = &mut self.classes;
         out.clear();
         let (mut nf, mut nb) = (0, 0);
         for &f in items {
-            let c = classify(t.vertices_raw(f), plane, self.eps, &mut self.dist);
+            let c = classify(t.vertices_raw(f), &cut.plane, cut.eps, &mut self.dist);
             match c {
                 Class::Coplanar => {
-                    t.nodes[id].fragments.push(f);
+                    t.nodes[cut.id].fragments.push(f);
                     continue;
                 }
                 Class::Front => nf += 1,
@@ -517,7 +534,7 @@ impl<P: Point> Builder<P> {
     fn place(
         &mut self,
         t: &mut Tree<P>,
-        plane: &Plane<P>,
+        cut: &Cut<P>,
         f: FragmentId,
         class: Class,
     ) -> [Option<(bool, FragmentId)>; 2] {
@@ -528,10 +545,10 @@ impl<P: Point> Builder<P> {
             Class::Straddling => {
                 let (start, len) = (t.fragments[f].start, t.fragments[f].len);
                 let v = &t.store[start..start + len];
-                classify(v, plane, self.eps, &mut self.dist);
+                classify(v, &cut.plane, cut.eps, &mut self.dist);
                 self.fbuf.clear();
                 self.bbuf.clear();
-                split(v, &self.dist, self.eps, &mut self.fbuf, &mut self.bbuf);
+                split(v, &self.dist, cut.eps, &mut self.fbuf, &mut self.bbuf);
                 let source = t.fragments[f].source;
                 let name = &t.fragments[f].name;
                 let (nf, nb) = (child_name(name, true), child_name(name, false));
@@ -558,13 +575,15 @@ impl<P: Point> Builder<P> {
             let Some(cand) = list.item_at(pos) else {
                 continue;
             };
-            let plane = t.planes[t.fragments[cand].source].expect("fragments have planes");
+            let source = t.fragments[cand].source;
+            let plane = t.planes[source].expect("fragments have planes");
+            let eps = self.eps + t.flatness[source];
             let (mut fc, mut bc, mut sc) = (0i64, 0i64, 0i64);
             for &f in &sample {
                 if f == cand {
                     continue;
                 }
-                match classify(t.vertices_raw(f), &plane, self.eps, &mut self.dist) {
+                match classify(t.vertices_raw(f), &plane, eps, &mut self.dist) {
                     Class::Front => fc += 1,
                     Class::Back => bc += 1,
                     Class::Straddling => {

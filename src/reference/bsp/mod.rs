@@ -69,6 +69,11 @@ pub struct Fragment {
 pub struct Node<P> {
     /// The splitter's plane (its source polygon's plane).
     pub plane: Plane<P>,
+    /// The thickness of this plane (world units): the tree's [`Tree::thickness`] plus the
+    /// flatness of the splitter's source (how far its own vertices lie from the computed plane,
+    /// far below the thickness except for needle-thin triangles), so that a polygon is always
+    /// "on" its own plane and classification never claims more than the plane can tell.
+    pub thickness: f64,
     /// The fragments drawn at this node: the splitter first, then the coplanar fragments that
     /// joined it, in list order.
     pub fragments: Vec<FragmentId>,
@@ -88,6 +93,7 @@ pub struct Tree<P> {
     pub(crate) fragments: Vec<Fragment>,
     pub(crate) store: Vec<P>,
     pub(crate) planes: Vec<Option<Plane<P>>>,
+    pub(crate) flatness: Vec<f64>,
     pub(crate) skipped: Vec<usize>,
     pub(crate) splits: usize,
     pub(crate) depth: usize,
@@ -156,7 +162,8 @@ impl<P: Point> Tree<P> {
         self.size
     }
 
-    /// The plane thickness eps, world units.
+    /// The base plane thickness eps, world units (each node adds its source's flatness, see
+    /// [`Node::thickness`]).
     pub fn thickness(&self) -> f64 {
         self.thickness
     }

@@ -24,9 +24,10 @@ use crate::tolerance::BSP_PLANE_THICKNESS_REL;
 pub const TRACE_MAX_NODES: usize = 500;
 
 impl<P: Point> Tree<P> {
-    /// The plane thickness used to classify `eye`: the tree's thickness, widened in proportion
-    /// for an eye farther from the origin than the scene (its distances round in proportion to
-    /// |eye|).
+    /// The plane thickness used to classify `eye` (at least): the tree's thickness, widened in
+    /// proportion for an eye farther from the origin than the scene (its distances round in
+    /// proportion to |eye|). A node uses the larger of this and its own
+    /// [`Node::thickness`](super::Node::thickness).
     pub fn eye_thickness(&self, eye: P) -> f64 {
         BSP_PLANE_THICKNESS_REL * self.size.max(eye.abs().length())
     }
@@ -34,13 +35,17 @@ impl<P: Point> Tree<P> {
     /// The side of node `id`'s plane the eye is on. [`Side::Front`] takes DrawTree's first
     /// branch (behind, node, front); [`Side::Back`] and [`Side::On`] the second.
     pub fn eye_side(&self, id: NodeId, eye: P) -> Side {
-        self.nodes[id].plane.side(eye, self.eye_thickness(eye))
+        let n = &self.nodes[id];
+        n.plane.side(eye, n.thickness.max(self.eye_thickness(eye)))
     }
 
     /// [`Tree::eye_side`] for every node, indexed by node id.
     pub fn eye_sides(&self, eye: P) -> Vec<Side> {
         let eps = self.eye_thickness(eye);
-        self.nodes.iter().map(|n| n.plane.side(eye, eps)).collect()
+        self.nodes
+            .iter()
+            .map(|n| n.plane.side(eye, n.thickness.max(eps)))
+            .collect()
     }
 
     /// The children of node `id` in the order DrawTree visits them for this eye side: (first,
