@@ -70,10 +70,11 @@ impl Image {
 /// What can go wrong reading or writing an image; always names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
-    #[error("{path}: cannot read: {source}")]
+    // The I/O error is part of the message, not a `source`, so `{:#}` does not print it twice.
+    #[error("{path}: cannot read: {error}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: not a valid {format} file: {message}")]
     Decode {
@@ -163,9 +164,9 @@ pub fn read(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
 }
 
 fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
-    let bytes = std::fs::read(path).map_err(|source| ImageError::Read {
+    let bytes = std::fs::read(path).map_err(|error| ImageError::Read {
         path: path.into(),
-        source,
+        error,
     })?;
     let img =
         image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
@@ -193,10 +194,10 @@ fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
 
 fn read_exr(path: &Path) -> Result<Image, ImageError> {
     use exr::prelude::read_first_flat_layer_from_file;
-    if let Err(source) = std::fs::metadata(path) {
+    if let Err(error) = std::fs::metadata(path) {
         return Err(ImageError::Read {
             path: path.into(),
-            source,
+            error,
         });
     }
     let image = read_first_flat_layer_from_file(path).map_err(|e| ImageError::Decode {
@@ -313,8 +314,20 @@ pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageEr
             .map_err(|e| werr(e.to_string()))?;
         }
     }
+    readable_by_all(tmp.path());
     tmp.persist(path).map_err(|e| werr(e.error.to_string()))?;
     Ok(())
+}
+
+/// Temporary files are created 0600; a finished output file gets the usual 0644.
+pub fn readable_by_all(path: &Path) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644));
+    }
+    #[cfg(not(unix))]
+    let _ = path;
 }
 
 #[cfg(test)]

@@ -3,7 +3,10 @@
 
 mod args;
 mod bsp;
+mod diff;
 mod eval;
+mod grade;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,11 +28,18 @@ enum Command {
     Eval(eval::Args),
     /// BSP tree of a scene or 2D segment exercise and its back-to-front order for one eye.
     Bsp(bsp::Args),
+    /// Grade student work: numeric answers, images, BSP orders, whole classes.
+    Grade(grade::Args),
+    /// Compare two images (EXR/PNG): error statistics, FLIP, edge tolerance, Z-test; idiff-style gates.
+    Diff(diff::Args),
+    /// Render a scene to an EXR (linear f32, alpha = coverage) or PNG image.
+    Render(render::Args),
 }
 
 /// The verdict of a command that ran to the end.
 pub(crate) enum Outcome {
     Pass,
+    // Constructed by the comparing and grading commands (diff, grade), not by eval or render.
     Fail,
 }
 
@@ -38,6 +48,9 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
         Command::Bsp(a) => bsp::run(a),
+        Command::Grade(a) => grade::run(a),
+        Command::Diff(a) => diff::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,

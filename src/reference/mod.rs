@@ -4,9 +4,15 @@
 //! cannot hide in both.
 
 pub mod bsp;
+pub mod camera;
+pub mod clip;
+pub mod coverage;
 pub mod deviation;
 pub mod illumination;
 pub mod point;
+pub mod render;
+pub mod shading;
 
 pub use deviation::{Deviation, Deviations};
 pub use illumination::{Breakdown, LightTerms, Lighting, Model};
+pub use render::{RenderOptions, render, render_painter};

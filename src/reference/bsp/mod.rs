@@ -36,7 +36,7 @@ pub use plane::{Plane, Point, Side};
 pub use polygon::Class;
 pub use traverse::{Mismatch, first_mismatch};
 
-use crate::scene::Scene;
+use crate::scene::{Projection, Scene};
 use glam::DVec3;
 
 /// Index of a node in [`Tree::nodes`].
@@ -183,6 +183,22 @@ impl Tree<DVec3> {
     pub fn from_scene(scene: &Scene, order: BuildOrder) -> Tree<DVec3> {
         Tree::build(&scene_polygons(scene), order)
     }
+}
+
+/// What `visibility = "bsp"` paints: the scene's fragments (vertices, source triangle index)
+/// back to front from its camera, in the textbook tree. A perspective camera orders them from
+/// its eye; an orthographic one from the eye at infinity behind it (its rays are parallel).
+pub fn painter_fragments(scene: &Scene) -> Vec<(Vec<DVec3>, usize)> {
+    let tree = Tree::from_scene(scene, BuildOrder::Textbook);
+    let c = &scene.camera;
+    let order = match c.projection {
+        Projection::Perspective { .. } => tree.order(c.eye),
+        Projection::Orthographic { .. } => tree.order_from_direction(c.target - c.eye),
+    };
+    order
+        .into_iter()
+        .map(|f| (tree.vertices(f).to_vec(), tree.fragment(f).source))
+        .collect()
 }
 
 /// A scene's triangles as BSP input polygons: triangle `i` of `Scene::triangles` is named `"i"`.

@@ -15,7 +15,7 @@
 //! behind / in front of node X) by its expansion, until the last line is the drawing order.
 //! Empty subtrees draw nothing and are not written.
 
-use super::plane::{Point, Side};
+use super::plane::{self, Point, Side};
 use super::{FragmentId, NodeId, Tree};
 use crate::tolerance::BSP_PLANE_THICKNESS_REL;
 
@@ -61,11 +61,32 @@ impl<P: Point> Tree<P> {
 
     /// The back-to-front drawing order of every fragment for `eye`.
     pub fn order(&self, eye: P) -> Vec<FragmentId> {
+        self.order_for_sides(&self.eye_sides(eye))
+    }
+
+    /// The eye side of every node for an eye at infinity looking along `view_dir` (an
+    /// orthographic camera: every view ray runs along `view_dir`): in front of a plane when
+    /// `normal . view_dir < 0`, on it when `|normal . view_dir| <= 4 u |view_dir|` (the
+    /// rounding of the dot product: the planes seen exactly edge-on).
+    pub fn sides_from_direction(&self, view_dir: P) -> Vec<Side> {
+        let eps = 4.0 * crate::tolerance::U64 * view_dir.length();
+        self.nodes
+            .iter()
+            .map(|n| plane::side_of(-n.plane.normal.dot(view_dir), eps))
+            .collect()
+    }
+
+    /// The back-to-front order for an eye at infinity looking along `view_dir` (orthographic).
+    pub fn order_from_direction(&self, view_dir: P) -> Vec<FragmentId> {
+        self.order_for_sides(&self.sides_from_direction(view_dir))
+    }
+
+    /// DrawTree with the given eye side per node.
+    pub fn order_for_sides(&self, sides: &[Side]) -> Vec<FragmentId> {
         enum Step {
             Visit(NodeId),
             Draw(NodeId),
         }
-        let sides = self.eye_sides(eye);
         let mut out = Vec::with_capacity(self.fragments.len());
         let mut stack: Vec<Step> = self.root.map(Step::Visit).into_iter().collect();
         while let Some(step) = stack.pop() {
