@@ -108,6 +108,14 @@ pub const BSP_SPLIT_POINT_REL: f64 = gamma(32, U64);
 /// to another plane. gamma(16) covers the 12 operations with margin.
 pub const BSP_RAY_HIT_REL: f64 = gamma(16, U64);
 
+/// Raster distance (px) from a fragment edge within which a sample's coverage may differ
+/// between a split polygon and its fragments, for the BSP image tests' camera (perspective,
+/// focal length f px per world unit at view depth >= z_min): the split points' world error
+/// 4 x [`BSP_SPLIT_POINT_REL`] x S (four levels of splits) scaled by f / z_min, plus the
+/// projection's rounding gamma(16) x (width + height). The tests compute it from this per-unit
+/// factor: BSP_EDGE_BAND_PX = 4 BSP_SPLIT_POINT_REL S f / z_min + gamma(16) (w + h).
+pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
+
 // ---- fast path --------------------------------------------------------------------------------
 
 // ---- image comparison -------------------------------------------------------------------------

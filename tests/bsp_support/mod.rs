@@ -5,6 +5,7 @@
 
 use glam::DVec3;
 use phong_oracle::reference::bsp::{InputPolygon, NodeId, Point, Tree};
+use proptest::prelude::*;
 
 pub fn named(tris: Vec<[DVec3; 3]>) -> Vec<InputPolygon<DVec3>> {
     tris.into_iter()
@@ -257,3 +258,30 @@ pub fn lca(par: &[Option<NodeId>], depth: impl Fn(NodeId) -> usize, mut a: NodeI
     }
     a
 }
+
+/// Soups biased toward trouble: integer-grid vertices (exact coplanarity and vertices exactly on
+/// other planes), repeated vertices (degenerate), pairs crossing each other, slivers, and
+/// copies offset by 1e-9 S (nearly coplanar).
+pub fn soup_strategy() -> impl Strategy<Value = Vec<[DVec3; 3]>> {
+    let grid = (-3i32..=3).prop_map(f64::from);
+    let coord = prop_oneof![2 => grid, 1 => -3.0f64..3.0];
+    let pt = (coord.clone(), coord.clone(), coord).prop_map(|(x, y, z)| DVec3::new(x, y, z));
+    let tri = prop_oneof![
+        8 => [pt.clone(), pt.clone(), pt.clone()],
+        1 => (pt.clone(), pt.clone()).prop_map(|(a, b)| [a, b, a]),
+        // a sliver: the third vertex 1e-7 off the first edge's midpoint
+        1 => (pt.clone(), pt.clone(), pt.clone()).prop_map(|(a, b, c)| [a, b, (a + b) / 2.0 + (c - a) * 1e-7]),
+    ];
+    (prop::collection::vec(tri, 1..24), prop::collection::vec(any::<u8>(), 0..4)).prop_map(
+        |(mut tris, dups)| {
+            for d in dups {
+                let t = tris[d as usize % tris.len()];
+                if let Some(n) = (t[0] - t[2]).cross(t[1] - t[2]).try_normalize() {
+                    tris.push(t.map(|p| p + n * (1e-9 * 5.2)));
+                }
+            }
+            tris
+        },
+    )
+}
+
