@@ -5,14 +5,22 @@ mod bsp_support;
 
 use bsp_support::*;
 use glam::{DVec2, DVec3};
-use phong_oracle::reference::bsp::{BuildOrder, InputPolygon, Point, Tree};
+use phong_oracle::reference::bsp::{BuildOrder, Point, Tree};
 use proptest::prelude::*;
 
 /// Everything observable about a tree, for equality checks.
 fn fingerprint<P: Point>(t: &Tree<P>) -> Vec<String> {
-    let mut v = vec![format!("root {:?} depth {} splits {}", t.root(), t.depth(), t.splits())];
+    let mut v = vec![format!(
+        "root {:?} depth {} splits {}",
+        t.root(),
+        t.depth(),
+        t.splits()
+    )];
     for (id, n) in t.nodes().iter().enumerate() {
-        v.push(format!("{id} {:?} {:?} {:?} {}", n.fragments, n.front, n.back, n.depth));
+        v.push(format!(
+            "{id} {:?} {:?} {:?} {}",
+            n.fragments, n.front, n.back, n.depth
+        ));
     }
     for (id, f) in t.fragments().iter().enumerate() {
         v.push(format!("{id} {} {} {:?}", f.name, f.source, t.vertices(id)));
@@ -39,8 +47,11 @@ fn adversarial_soup() -> impl Strategy<Value = Vec<[DVec3; 3]>> {
         6 => [pt.clone(), pt.clone(), pt.clone()],
         1 => (pt.clone(), pt.clone()).prop_map(|(a, b)| [a, b, a]),
     ];
-    (prop::collection::vec(tri, 1..40), prop::collection::vec(any::<u8>(), 0..6)).prop_map(
-        |(mut tris, dups)| {
+    (
+        prop::collection::vec(tri, 1..40),
+        prop::collection::vec(any::<u8>(), 0..6),
+    )
+        .prop_map(|(mut tris, dups)| {
             // Nearly coplanar copies: 1e-9 x S along the normal (S <= 3 sqrt 3 ~= 5.2).
             for d in dups {
                 let t = tris[d as usize % tris.len()];
@@ -50,8 +61,7 @@ fn adversarial_soup() -> impl Strategy<Value = Vec<[DVec3; 3]>> {
                 }
             }
             tris
-        },
-    )
+        })
 }
 
 proptest! {
@@ -125,7 +135,10 @@ fn degenerate_polygons_are_skipped_and_counted() {
     assert_eq!(t.fragments().len(), 2);
     assert_eq!(t.order_names(DVec3::new(0.0, 0.0, 5.0)), ["0", "5"]);
     let only_bad = Tree::build(&named(vec![[p(1.0, 1.0, 1.0); 3]]), BuildOrder::Heuristic);
-    assert_eq!((only_bad.root(), only_bad.depth(), only_bad.skipped()), (None, 0, &[0usize][..]));
+    assert_eq!(
+        (only_bad.root(), only_bad.depth(), only_bad.skipped()),
+        (None, 0, &[0usize][..])
+    );
     assert!(only_bad.order(DVec3::ZERO).is_empty());
     let empty = Tree::<DVec2>::build(&[], BuildOrder::Textbook);
     assert_eq!(empty.trace(DVec2::ZERO), Some(vec![]));
@@ -147,9 +160,21 @@ fn exactly_coplanar_polygons_join_the_node_nearly_coplanar_ones_do_not() {
     let t = Tree::build(&named(tris), BuildOrder::Textbook);
     assert!((t.size() - s).abs() <= 1e-15, "size {}", t.size());
     let root = t.node(0);
-    let names: Vec<&str> = root.fragments.iter().map(|&f| t.fragment(f).name.as_str()).collect();
-    assert_eq!(names, ["0", "1", "2"], "coplanar (either facing) join the node in list order");
-    assert_eq!(root.front.map(|c| t.node_name(c)), Some("3"), "1e-9 S above is in front, not on");
+    let names: Vec<&str> = root
+        .fragments
+        .iter()
+        .map(|&f| t.fragment(f).name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        ["0", "1", "2"],
+        "coplanar (either facing) join the node in list order"
+    );
+    assert_eq!(
+        root.front.map(|c| t.node_name(c)),
+        Some("3"),
+        "1e-9 S above is in front, not on"
+    );
     assert_eq!(t.splits(), 0);
     // Eye above: the lifted copy is drawn last; below: first.
     assert_eq!(t.order_names(p(0.5, 0.5, 1.0)), ["0", "1", "2", "3"]);
@@ -172,12 +197,22 @@ fn vertex_exactly_on_the_plane_is_shared_not_split() {
     let t = Tree::build(&named(tris), BuildOrder::Textbook);
     assert_eq!(t.splits(), 1);
     let by = |name: &str| {
-        let f = t.fragments().iter().position(|f| f.name == name).expect(name);
+        let f = t
+            .fragments()
+            .iter()
+            .position(|f| f.name == name)
+            .expect(name);
         t.vertices(f).to_vec()
     };
     assert_eq!(by("1").len(), 3);
-    assert_eq!(by("2f"), vec![p(0.0, 0.0, 0.0), p(1.0, 0.0, 1.0), p(1.0, 0.0, 0.0)]);
-    assert_eq!(by("2b"), vec![p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(1.0, 0.0, -1.0)]);
+    assert_eq!(
+        by("2f"),
+        vec![p(0.0, 0.0, 0.0), p(1.0, 0.0, 1.0), p(1.0, 0.0, 0.0)]
+    );
+    assert_eq!(
+        by("2b"),
+        vec![p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(1.0, 0.0, -1.0)]
+    );
     let root = t.node(0);
     let front = t.node_name(root.front.expect("front"));
     let back = t.node_name(root.back.expect("back"));
@@ -197,12 +232,18 @@ fn sliver_from_a_near_miss_split_is_kept_and_well_formed() {
     ];
     let t = Tree::build(&named(tris), BuildOrder::Textbook);
     assert_eq!(t.splits(), 1);
-    let sliver = t.fragments().iter().position(|f| f.name == "1b").expect("back part");
+    let sliver = t
+        .fragments()
+        .iter()
+        .position(|f| f.name == "1b")
+        .expect("back part");
     let v = t.vertices(sliver);
     assert_eq!(v[0], p(0.0, 0.5, 0.5));
     let width = v.iter().map(|q| q.x).fold(0.0, f64::max);
-    assert!((width - cut).abs() <= phong_oracle::tolerance::BSP_SPLIT_POINT_REL * s,
-        "sliver reaches x = {width:e}, expected {cut:e}");
+    assert!(
+        (width - cut).abs() <= phong_oracle::tolerance::BSP_SPLIT_POINT_REL * s,
+        "sliver reaches x = {width:e}, expected {cut:e}"
+    );
     let src = t.source_plane(1).expect("plane");
     let n = (v[0] - v[2]).cross(v[1] - v[2]);
     assert!(n.dot(src.normal) > 0.0, "sliver keeps the source's facing");
@@ -215,14 +256,21 @@ fn deep_chain(cols: usize, rows: usize) {
     let n = input.len();
     let t = Tree::build(&input, BuildOrder::Textbook);
     assert_eq!(t.depth(), n, "a chain");
-    assert_eq!((t.splits(), t.fragments().len(), t.nodes().len()), (0, n, n));
+    assert_eq!(
+        (t.splits(), t.fragments().len(), t.nodes().len()),
+        (0, n, n)
+    );
     // Traversal from below and above: each is the chain in one direction or the other.
     for eye in [DVec3::new(0.3, 0.3, -5.0), DVec3::new(0.3, 0.3, 5.0)] {
         let order = t.order(eye);
         assert_eq!(order.len(), n);
     }
     let h = Tree::build(&input, BuildOrder::Heuristic);
-    assert_eq!(h.depth(), n, "no choice of splitter shortens a convex chain");
+    assert_eq!(
+        h.depth(),
+        n,
+        "no choice of splitter shortens a convex chain"
+    );
 }
 
 #[test]

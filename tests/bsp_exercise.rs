@@ -44,7 +44,11 @@ fn tree_is_the_hand_built_one() {
         assert_eq!(t.node_name(id), *name, "node {id} (preorder)");
         assert_eq!(n.front.map(|c| t.node_name(c)), *front, "front of {name}");
         assert_eq!(n.back.map(|c| t.node_name(c)), *back, "back of {name}");
-        assert_eq!(n.fragments.len(), 1, "no coplanar segments in this exercise");
+        assert_eq!(
+            n.fragments.len(),
+            1,
+            "no coplanar segments in this exercise"
+        );
     }
     assert_eq!(t.fragments().len(), 10);
     assert_eq!(t.splits(), 4);
@@ -52,7 +56,11 @@ fn tree_is_the_hand_built_one() {
     assert!(t.skipped().is_empty());
     // The split points, exactly (all are exact in binary: the crossings are at integers).
     let at = |name: &str| {
-        let f = t.fragments().iter().position(|f| f.name == name).expect(name);
+        let f = t
+            .fragments()
+            .iter()
+            .position(|f| f.name == name)
+            .expect(name);
         t.vertices(f).to_vec()
     };
     let p = |x: f64, y: f64| DVec2::new(x, y);
@@ -83,10 +91,7 @@ fn eye_on_a_line_takes_the_second_branch() {
         .collect();
     assert_eq!(on, ["3f", "3b"]);
     // Had "on" taken the first branch, 3f's subtree would read 4f-side first: the order differs.
-    assert_ne!(
-        t.order_names(eye).join(" "),
-        "2 5fb 4f 3f 5ff 0 5b 4b 3b 1"
-    );
+    assert_ne!(t.order_names(eye).join(" "), "2 5fb 4f 3f 5ff 0 5b 4b 3b 1");
 }
 
 #[test]
@@ -162,7 +167,10 @@ fn cli_human_report_and_trace() {
     let (code, out, err) = cli(&["bsp", FIXTURE, "--eye", "4,-3", "--trace"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("2 5ff 3f front(4f) 4f 0 behind(0)"), "{out}");
-    assert!(out.contains("10 fragments (4 splits), depth 5, 0 skipped"), "{out}");
+    assert!(
+        out.contains("10 fragments (4 splits), depth 5, 0 skipped"),
+        "{out}"
+    );
     assert!(out.contains("`-- back: 4f"), "{out}");
 }
 
@@ -170,7 +178,10 @@ fn cli_human_report_and_trace() {
 fn cli_errors_exit_2_naming_the_problem() {
     let (code, _, err) = cli(&["bsp", FIXTURE]);
     assert_eq!(code, 2);
-    assert!(err.contains("bsp_exercise.toml") && err.contains("--eye X,Y"), "{err}");
+    assert!(
+        err.contains("bsp_exercise.toml") && err.contains("--eye X,Y"),
+        "{err}"
+    );
     let (code, _, err) = cli(&["bsp", FIXTURE, "--eye", "1,2,3"]);
     assert_eq!(code, 2);
     assert!(err.contains("X,Y"), "{err}");

@@ -10,7 +10,9 @@
 
 mod bsp_support;
 
-use bsp_support::{Hit, Rng, edge_distance, hit, kappa, lca, named, node_of, parents, soup_strategy};
+use bsp_support::{
+    Hit, Rng, edge_distance, hit, kappa, lca, named, node_of, parents, soup_strategy,
+};
 use glam::DVec3;
 use phong_oracle::reference::bsp::{BuildOrder, Tree};
 use phong_oracle::tolerance::{BSP_RAY_HIT_REL, BSP_SPLIT_POINT_REL};
@@ -101,7 +103,25 @@ fn first_inversion_of(
                         plane.distance(hb.point),
                         tree.node_name(at[a]),
                         tree.node_name(at[b]),
-                    ) + &format!(" plane t: {:?} / {:?}; kappas {} {}; earlier's vertices {:?}", tree.source_plane(tree.fragment(a).source).map(|p| (p.offset - p.normal.dot(eye)) / p.normal.dot(dir)), tree.source_plane(tree.fragment(b).source).map(|p| (p.offset - p.normal.dot(eye)) / p.normal.dot(dir)), ha.kappa, hb.kappa, tree.vertices(a)) + &format!(" later's vertices {:?} at distances {:?}; edge {:e} cos {:e}", tree.vertices(b), tree.vertices(b).iter().map(|p| plane.distance(*p)).collect::<Vec<_>>(), hb.edge, hb.cos),
+                    ) + &format!(
+                        " plane t: {:?} / {:?}; kappas {} {}; earlier's vertices {:?}",
+                        tree.source_plane(tree.fragment(a).source)
+                            .map(|p| (p.offset - p.normal.dot(eye)) / p.normal.dot(dir)),
+                        tree.source_plane(tree.fragment(b).source)
+                            .map(|p| (p.offset - p.normal.dot(eye)) / p.normal.dot(dir)),
+                        ha.kappa,
+                        hb.kappa,
+                        tree.vertices(a)
+                    ) + &format!(
+                        " later's vertices {:?} at distances {:?}; edge {:e} cos {:e}",
+                        tree.vertices(b),
+                        tree.vertices(b)
+                            .iter()
+                            .map(|p| plane.distance(*p))
+                            .collect::<Vec<_>>(),
+                        hb.edge,
+                        hb.cos
+                    ),
                 });
             }
         }
@@ -116,7 +136,11 @@ fn rays_toward(tris: &[[DVec3; 3]], eye: DVec3, rng: &mut Rng) -> Vec<DVec3> {
     for t in tris {
         for _ in 0..6 {
             let (u, v) = (rng.f(), rng.f());
-            let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+            let (u, v) = if u + v > 1.0 {
+                (1.0 - u, 1.0 - v)
+            } else {
+                (u, v)
+            };
             out.push(t[0] + (t[1] - t[0]) * u + (t[2] - t[0]) * v - eye);
         }
     }
@@ -127,14 +151,26 @@ fn rays_toward(tris: &[[DVec3; 3]], eye: DVec3, rng: &mut Rng) -> Vec<DVec3> {
     out
 }
 
-fn check_painter(tris: Vec<[DVec3; 3]>, eye: DVec3, order: BuildOrder, seed: u64) -> Result<(), TestCaseError> {
+fn check_painter(
+    tris: Vec<[DVec3; 3]>,
+    eye: DVec3,
+    order: BuildOrder,
+    seed: u64,
+) -> Result<(), TestCaseError> {
     let tree = Tree::build(&named(tris.clone()), order);
     let rays = rays_toward(&tris, eye, &mut Rng(seed | 1));
     if let Some(i) = first_inversion(&tree, eye, &rays) {
         prop_assert!(
             false,
             "{} drawn before {} but nearer along ray {:?}: t {} vs {}, difference {:e}, tie slack {:e}; {}",
-            i.earlier, i.later, i.ray, i.t_earlier, i.t_later, i.t_later - i.t_earlier, i.slack, i.detail
+            i.earlier,
+            i.later,
+            i.ray,
+            i.t_earlier,
+            i.t_later,
+            i.t_later - i.t_earlier,
+            i.slack,
+            i.detail
         );
     }
     Ok(())
@@ -212,32 +248,45 @@ proptest! {
 
 #[test]
 fn interpenetrating_fixture_is_split_and_ordered_validly() {
-    let scene = phong_oracle::scene::load_scene(std::path::Path::new("fixtures/scenes/bsp_interpenetrating.toml")).expect("loads");
+    let scene = phong_oracle::scene::load_scene(std::path::Path::new(
+        "fixtures/scenes/bsp_interpenetrating.toml",
+    ))
+    .expect("loads");
     let tree = Tree::from_scene(&scene, BuildOrder::Textbook);
     // As derived in the fixture's comment.
     assert_eq!(tree.splits(), 4);
     assert_eq!(tree.fragments().len(), 7);
     assert_eq!(tree.depth(), 3);
-    assert_eq!(tree.order_names(scene.camera.eye).join(" "), "2bb 1b 2bf 0 2fb 1f 2ff");
+    assert_eq!(
+        tree.order_names(scene.camera.eye).join(" "),
+        "2bb 1b 2bf 0 2fb 1f 2ff"
+    );
     let tris: Vec<[DVec3; 3]> = scene.triangles.iter().map(|t| t.p).collect();
     let rays = rays_toward(&tris, scene.camera.eye, &mut Rng(11));
     let mut pairs = 0;
     let order = tree.order(scene.camera.eye);
     assert!(first_inversion_of(&tree, &order, scene.camera.eye, &rays, &mut pairs).is_none());
-    assert!(pairs > 20, "the rays must see overlapping fragments ({pairs} pairs)");
+    assert!(
+        pairs > 20,
+        "the rays must see overlapping fragments ({pairs} pairs)"
+    );
 }
 
 #[test]
 fn the_inversion_check_catches_a_wrong_order() {
     // The check must be able to fail: the order the tree gives the mirror eye (-eye, on the
     // other side of all three planes) is back to front for that viewer, front to back here.
-    let scene = phong_oracle::scene::load_scene(std::path::Path::new("fixtures/scenes/bsp_interpenetrating.toml")).expect("loads");
+    let scene = phong_oracle::scene::load_scene(std::path::Path::new(
+        "fixtures/scenes/bsp_interpenetrating.toml",
+    ))
+    .expect("loads");
     let tree = Tree::from_scene(&scene, BuildOrder::Textbook);
     let eye = scene.camera.eye;
     let tris: Vec<[DVec3; 3]> = scene.triangles.iter().map(|t| t.p).collect();
     let rays = rays_toward(&tris, eye, &mut Rng(11));
     let wrong = tree.order(-eye);
-    let inv = first_inversion_of(&tree, &wrong, eye, &rays, &mut 0).expect("a front-to-back order must be caught");
+    let inv = first_inversion_of(&tree, &wrong, eye, &rays, &mut 0)
+        .expect("a front-to-back order must be caught");
     assert!(inv.t_later - inv.t_earlier > inv.slack);
     // And swapping just two overlapping fragments of the right order is caught too.
     let mut swapped = tree.order(eye);

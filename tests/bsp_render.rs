@@ -7,7 +7,7 @@
 
 mod bsp_support;
 
-use bsp_support::{Hit, edge_gap, hit, lca, node_of, parents, soup_strategy};
+use bsp_support::{Hit, hit, lca, node_of, parents, soup_strategy};
 use glam::{DVec2, DVec3};
 use phong_oracle::image_io::Image;
 use phong_oracle::reference::bsp::{BuildOrder, Tree, painter_fragments};
@@ -35,14 +35,22 @@ fn albedo(i: usize) -> [f64; 3] {
 
 /// A scene of `tris` (one object and colour each) seen from `eye` toward the origin.
 fn scene_of(tris: &[[DVec3; 3]], eye: DVec3) -> Scene {
-    let up = if eye.normalize().dot(DVec3::Z).abs() > 0.9 { "[0, 1, 0]" } else { "[0, 0, 1]" };
+    let up = if eye.normalize().dot(DVec3::Z).abs() > 0.9 {
+        "[0, 1, 0]"
+    } else {
+        "[0, 0, 1]"
+    };
     let mut s = format!(
         "[camera]\neye = [{}, {}, {}]\ntarget = [0, 0, 0]\nup = {up}\nfov_y_deg = {FOV_DEG}\nwidth = {SIDE}\nheight = {SIDE}\nnear = 0.1\nfar = 100\n\n[ambient]\nintensity = [1, 1, 1]\n\n[render]\nshading = \"flat\"\nclamp = true\n\n",
         eye.x, eye.y, eye.z
     );
     for (i, t) in tris.iter().enumerate() {
         let [r, g, b] = albedo(i);
-        writeln!(s, "[[material]]\nname = \"m{i}\"\nka = 1\nalbedo = [{r}, {g}, {b}]\n").ok();
+        writeln!(
+            s,
+            "[[material]]\nname = \"m{i}\"\nka = 1\nalbedo = [{r}, {g}, {b}]\n"
+        )
+        .ok();
         let p = |v: DVec3| format!("[{:e}, {:e}, {:e}]", v.x, v.y, v.z);
         writeln!(
             s,
@@ -72,18 +80,27 @@ fn winner(img: &Image, x: u32, y: u32, n: usize) -> Option<usize> {
 fn edge_band_px(tree: &Tree<DVec3>) -> f64 {
     let focal = SIDE as f64 / 2.0 / (FOV_DEG.to_radians() / 2.0).tan();
     let z_min = EYE_DISTANCE - tree.size();
-    4.0 * BSP_SPLIT_POINT_REL * tree.size() * focal / z_min + BSP_EDGE_BAND_PROJECTION * 2.0 * SIDE as f64
+    4.0 * BSP_SPLIT_POINT_REL * tree.size() * focal / z_min
+        + BSP_EDGE_BAND_PROJECTION * 2.0 * SIDE as f64
 }
 
 /// Raster distance from sample `r` to the nearest projected edge of fragment `f`.
 fn raster_edge_gap(cam: &ViewCamera, tree: &Tree<DVec3>, f: usize, r: DVec2) -> f64 {
-    let v: Vec<DVec2> = tree.vertices(f).iter().map(|&p| cam.to_raster(cam.to_view(p))).collect();
+    let v: Vec<DVec2> = tree
+        .vertices(f)
+        .iter()
+        .map(|&p| cam.to_raster(cam.to_view(p)))
+        .collect();
     let mut m = f64::INFINITY;
     for i in 0..v.len() {
         let (a, b) = (v[i], v[(i + 1) % v.len()]);
         let e = b - a;
         let l2 = e.length_squared();
-        let t = if l2 > 0.0 { ((r - a).dot(e) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if l2 > 0.0 {
+            ((r - a).dot(e) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         m = m.min((a + e * t - r).length());
     }
     m
@@ -105,10 +122,15 @@ fn unexcused(scene: &Scene, tree: &Tree<DVec3>, painter: &Image, zbuffer: &Image
             }
             let r = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
             let involved: Vec<usize> = (0..tree.fragments().len())
-                .filter(|&f| Some(tree.fragment(f).source) == p || Some(tree.fragment(f).source) == z)
+                .filter(|&f| {
+                    Some(tree.fragment(f).source) == p || Some(tree.fragment(f).source) == z
+                })
                 .collect();
             // Named: within the split rounding of an edge of a fragment of either triangle.
-            if involved.iter().any(|&f| raster_edge_gap(&cam, tree, f, r) <= band) {
+            if involved
+                .iter()
+                .any(|&f| raster_edge_gap(&cam, tree, f, r) <= band)
+            {
                 continue;
             }
             // Named: a depth tie. The fragments of p and z on this ray, and the plane that
@@ -126,7 +148,9 @@ fn unexcused(scene: &Scene, tree: &Tree<DVec3>, painter: &Image, zbuffer: &Image
                 let reach = BSP_RAY_HIT_REL * (tree.size() + o.length());
                 let round = reach * (ha.kappa / ha.cos + hb.kappa / hb.cos);
                 let slack = c.thickness.max(tree.eye_thickness(o)) + round;
-                if c.plane.distance(ha.point).abs() <= slack && c.plane.distance(hb.point).abs() <= slack {
+                if c.plane.distance(ha.point).abs() <= slack
+                    && c.plane.distance(hb.point).abs() <= slack
+                {
                     continue;
                 }
                 if (ha.t - hb.t).abs() * dir.length() <= round {
@@ -203,7 +227,8 @@ proptest! {
 }
 
 fn fixture() -> Scene {
-    phong_oracle::scene::load_scene(Path::new("fixtures/scenes/bsp_interpenetrating.toml")).expect("loads")
+    phong_oracle::scene::load_scene(Path::new("fixtures/scenes/bsp_interpenetrating.toml"))
+        .expect("loads")
 }
 
 #[test]
@@ -212,9 +237,17 @@ fn interpenetrating_fixture_paints_the_zbuffer_image_exactly() {
     let s = fixture();
     assert_eq!(s.render.visibility, Visibility::Bsp);
     let (painter, zbuffer) = images(&s);
-    let differ = painter.pixels.iter().zip(&zbuffer.pixels).filter(|(a, b)| a != b).count();
+    let differ = painter
+        .pixels
+        .iter()
+        .zip(&zbuffer.pixels)
+        .filter(|(a, b)| a != b)
+        .count();
     assert_eq!(differ, 0, "{differ} pixels differ");
-    assert!(painter.pixels.iter().filter(|p| p[3] > 0.0).count() > 300, "the triangles cover the view");
+    assert!(
+        painter.pixels.iter().filter(|p| p[3] > 0.0).count() > 300,
+        "the triangles cover the view"
+    );
 }
 
 #[test]
@@ -222,18 +255,40 @@ fn a_wrong_painters_order_fails_the_comparison() {
     // Deliberately wrong images: the whole triangles in file order (no splits: some
     // interpenetration must show wrong), and the BSP fragments in reverse (front to back).
     let tris = [
-        [DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, -1.0, 0.0), DVec3::new(0.0, 1.0, 0.0)],
-        [DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 0.0, -1.0), DVec3::new(0.0, 0.0, 1.0)],
-        [DVec3::new(0.0, -1.0, -1.0), DVec3::new(0.0, 1.0, -1.0), DVec3::new(0.0, 0.0, 1.0)],
+        [
+            DVec3::new(-1.0, -1.0, 0.0),
+            DVec3::new(1.0, -1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ],
+        [
+            DVec3::new(-1.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, -1.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ],
+        [
+            DVec3::new(0.0, -1.0, -1.0),
+            DVec3::new(0.0, 1.0, -1.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ],
     ];
     let scene = scene_of(&tris, DVec3::new(3.0, -2.0, 2.5).normalize() * EYE_DISTANCE);
     let tree = Tree::from_scene(&scene, BuildOrder::Textbook);
     let (painter, zbuffer) = images(&scene);
-    assert!(unexcused(&scene, &tree, &painter, &zbuffer).is_empty(), "the right order passes");
+    assert!(
+        unexcused(&scene, &tree, &painter, &zbuffer).is_empty(),
+        "the right order passes"
+    );
     let opts = RenderOptions::default();
-    let file_order: Vec<(Vec<DVec3>, usize)> = tris.iter().enumerate().map(|(i, t)| (t.to_vec(), i)).collect();
+    let file_order: Vec<(Vec<DVec3>, usize)> = tris
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (t.to_vec(), i))
+        .collect();
     let wrong = render_painter(&scene, &opts, &file_order);
-    assert!(!unexcused(&scene, &tree, &wrong, &zbuffer).is_empty(), "file order must fail");
+    assert!(
+        !unexcused(&scene, &tree, &wrong, &zbuffer).is_empty(),
+        "file order must fail"
+    );
     let mut reversed = painter_fragments(&scene);
     reversed.reverse();
     let wrong = render_painter(&scene, &opts, &reversed);

@@ -44,7 +44,9 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     match scene::load(&a.scene)? {
         SceneFile::Scene(s) => {
             let eye = match &a.eye {
-                Some(e) => args::vec3(e).map_err(|m| anyhow!("--eye: {m} (a 3D scene needs X,Y,Z)"))?,
+                Some(e) => {
+                    args::vec3(e).map_err(|m| anyhow!("--eye: {m} (a 3D scene needs X,Y,Z)"))?
+                }
                 None => s.camera.eye,
             };
             let polys = phong_oracle::reference::bsp::scene_polygons(&s);
@@ -58,7 +60,8 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
                     a.scene.display()
                 ));
             };
-            let eye = args::vec2(e).map_err(|m| anyhow!("--eye: {m} (a 2D segment file needs X,Y)"))?;
+            let eye =
+                args::vec2(e).map_err(|m| anyhow!("--eye: {m} (a 2D segment file needs X,Y)"))?;
             let polys = phong_oracle::reference::bsp::segments::segment_polygons(&s);
             let tree = build(&polys, order);
             report(&a, "2D", "segments", &tree, eye)
@@ -66,13 +69,18 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     }
 }
 
-fn build<P: Point>(polys: &[phong_oracle::reference::bsp::InputPolygon<P>], order: BuildOrder) -> Tree<P> {
+fn build<P: Point>(
+    polys: &[phong_oracle::reference::bsp::InputPolygon<P>],
+    order: BuildOrder,
+) -> Tree<P> {
     if polys.len() < SPINNER_MIN_POLYGONS {
         return Tree::build(polys, order);
     }
     // Hidden automatically when stderr is not a terminal.
     let bar = ProgressBar::new_spinner();
-    bar.set_style(ProgressStyle::with_template("{spinner} building BSP tree: {msg}").expect("template"));
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} building BSP tree: {msg}").expect("template"),
+    );
     let tree = Tree::build_with_progress(polys, order, &mut |n| {
         bar.set_message(format!("{n} nodes"));
         bar.tick();
@@ -86,7 +94,13 @@ fn coords<P: Point>(p: P) -> String {
     format!("({})", c.join(", "))
 }
 
-fn report<P: Point>(a: &Args, dim: &str, what: &str, tree: &Tree<P>, eye: P) -> anyhow::Result<Outcome> {
+fn report<P: Point>(
+    a: &Args,
+    dim: &str,
+    what: &str,
+    tree: &Tree<P>,
+    eye: P,
+) -> anyhow::Result<Outcome> {
     let order = tree.order_names(eye);
     let sides = tree.eye_sides(eye);
     let trace = if a.trace {
@@ -145,7 +159,12 @@ fn report<P: Point>(a: &Args, dim: &str, what: &str, tree: &Tree<P>, eye: P) -> 
         BuildOrder::Textbook => "textbook order",
         BuildOrder::Heuristic => "heuristic order",
     };
-    writeln!(s, "BSP tree of {} ({dim}, {} {what}, {kind})", a.scene.display(), tree.inputs())?;
+    writeln!(
+        s,
+        "BSP tree of {} ({dim}, {} {what}, {kind})",
+        a.scene.display(),
+        tree.inputs()
+    )?;
     writeln!(
         s,
         "plane thickness {:.3e} (scene size {:.6})",
@@ -201,16 +220,24 @@ fn write_tree<P: Point>(s: &mut String, tree: &Tree<P>, sides: &[Side]) -> std::
         let n = tree.node(id);
         let mut l = tree.node_name(id).to_string();
         if n.fragments.len() > 1 {
-            let more: Vec<&str> = n.fragments[1..].iter().map(|&f| tree.fragment(f).name.as_str()).collect();
+            let more: Vec<&str> = n.fragments[1..]
+                .iter()
+                .map(|&f| tree.fragment(f).name.as_str())
+                .collect();
             write!(l, " (+ coplanar {})", more.join(" ")).ok();
         }
         l
     };
     if tree.depth() > DRAWING_MAX_DEPTH {
         writeln!(s, "tree ({} nodes, preorder):", tree.nodes().len())?;
-        writeln!(s, "  {:>8}  {:>6}  {:<12} {:<12} {:<12} eye", "node", "depth", "name", "front", "back")?;
+        writeln!(
+            s,
+            "  {:>8}  {:>6}  {:<12} {:<12} {:<12} eye",
+            "node", "depth", "name", "front", "back"
+        )?;
         for (id, n) in tree.nodes().iter().enumerate() {
-            let child = |c: Option<usize>| c.map_or("-".to_string(), |c| tree.node_name(c).to_string());
+            let child =
+                |c: Option<usize>| c.map_or("-".to_string(), |c| tree.node_name(c).to_string());
             writeln!(
                 s,
                 "  {id:>8}  {:>6}  {:<12} {:<12} {:<12} {}",

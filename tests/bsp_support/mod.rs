@@ -70,10 +70,26 @@ pub fn icosphere(k: u32) -> Vec<[DVec3; 3]> {
     .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
     .collect();
     let f = [
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     let mut tris: Vec<[DVec3; 3]> = f.iter().map(|&[a, b, c]| [v[a], v[b], v[c]]).collect();
     for _ in 0..k {
@@ -168,7 +184,7 @@ pub fn hit(v: &[DVec3], o: DVec3, dir: DVec3) -> Option<Hit> {
         }
         let point = a * (1.0 - u - w) + b * u + c * w;
         let t = (point - o).dot(dir) / dir.length_squared();
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             continue;
         }
         let n = e1.cross(e2);
@@ -200,7 +216,11 @@ pub fn edge_gap(v: &[DVec3], p: DVec3) -> f64 {
         let (a, b) = (v[i], v[(i + 1) % v.len()]);
         let e = b - a;
         let l2 = e.length_squared();
-        let t = if l2 > 0.0 { ((p - a).dot(e) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if l2 > 0.0 {
+            ((p - a).dot(e) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         m = m.min((a + e * t - p).length());
     }
     m
@@ -245,7 +265,12 @@ pub fn node_of<P: Point>(tree: &Tree<P>) -> Vec<NodeId> {
 }
 
 /// The lowest common ancestor of two nodes (a node is its own ancestor).
-pub fn lca(par: &[Option<NodeId>], depth: impl Fn(NodeId) -> usize, mut a: NodeId, mut b: NodeId) -> NodeId {
+pub fn lca(
+    par: &[Option<NodeId>],
+    depth: impl Fn(NodeId) -> usize,
+    mut a: NodeId,
+    mut b: NodeId,
+) -> NodeId {
     while depth(a) > depth(b) {
         a = par[a].expect("deeper node has a parent");
     }
@@ -272,8 +297,11 @@ pub fn soup_strategy() -> impl Strategy<Value = Vec<[DVec3; 3]>> {
         // a sliver: the third vertex 1e-7 off the first edge's midpoint
         1 => (pt.clone(), pt.clone(), pt.clone()).prop_map(|(a, b, c)| [a, b, (a + b) / 2.0 + (c - a) * 1e-7]),
     ];
-    (prop::collection::vec(tri, 1..24), prop::collection::vec(any::<u8>(), 0..4)).prop_map(
-        |(mut tris, dups)| {
+    (
+        prop::collection::vec(tri, 1..24),
+        prop::collection::vec(any::<u8>(), 0..4),
+    )
+        .prop_map(|(mut tris, dups)| {
             for d in dups {
                 let t = tris[d as usize % tris.len()];
                 if let Some(n) = (t[0] - t[2]).cross(t[1] - t[2]).try_normalize() {
@@ -281,7 +309,5 @@ pub fn soup_strategy() -> impl Strategy<Value = Vec<[DVec3; 3]>> {
                 }
             }
             tris
-        },
-    )
+        })
 }
-

@@ -274,7 +274,11 @@ impl<P: Point> Tree<P> {
                 t.skipped.push(i);
                 continue;
             };
-            let flat = p.vertices.iter().map(|&v| pl.distance(v).abs()).fold(0.0, f64::max);
+            let flat = p
+                .vertices
+                .iter()
+                .map(|&v| pl.distance(v).abs())
+                .fold(0.0, f64::max);
             t.flatness.push(flat);
             let id = t.push_fragment(p.name.clone(), i, &p.vertices);
             leaf.push(id, &p.vertices);
@@ -498,7 +502,11 @@ impl<P: Point> Builder<P> {
                 }
                 kids.truncate(w);
                 let (kept, other) = (Rope::node(kids), Rope::node(other));
-                if keep_front == Some(true) { (kept, other) } else { (other, kept) }
+                if keep_front == Some(true) {
+                    (kept, other)
+                } else {
+                    (other, kept)
+                }
             }
         }
     }

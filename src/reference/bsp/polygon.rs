@@ -29,7 +29,12 @@ pub enum Class {
 
 /// Classifies `vertices` against `plane` of thickness `eps`, leaving the signed distances in
 /// `dist` (reused by [`split`]).
-pub fn classify<P: Point>(vertices: &[P], plane: &Plane<P>, eps: f64, dist: &mut Vec<f64>) -> Class {
+pub fn classify<P: Point>(
+    vertices: &[P],
+    plane: &Plane<P>,
+    eps: f64,
+    dist: &mut Vec<f64>,
+) -> Class {
     dist.clear();
     let (mut front, mut back) = (false, false);
     for &v in vertices {
@@ -53,7 +58,13 @@ pub fn classify<P: Point>(vertices: &[P], plane: &Plane<P>, eps: f64, dist: &mut
 /// (both in the source's vertex order, starting where the source starts). `dist` are the signed
 /// distances from [`classify`]. Closed loops (3D) also cut the closing edge; open chains (2D
 /// segments) do not.
-pub fn split<P: Point>(vertices: &[P], dist: &[f64], eps: f64, front: &mut Vec<P>, back: &mut Vec<P>) {
+pub fn split<P: Point>(
+    vertices: &[P],
+    dist: &[f64],
+    eps: f64,
+    front: &mut Vec<P>,
+    back: &mut Vec<P>,
+) {
     let n = vertices.len();
     let edges = if P::CLOSED { n } else { n.saturating_sub(1) };
     for i in 0..n {
