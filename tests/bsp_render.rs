@@ -295,3 +295,38 @@ fn a_wrong_painters_order_fails_the_comparison() {
     let bad = unexcused(&scene, &tree, &wrong, &zbuffer);
     assert!(!bad.is_empty(), "front to back must fail");
 }
+
+#[test]
+fn render_cli_draws_bsp_visibility() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("bsp.exr");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_phong-oracle"))
+        .args(["render", "fixtures/scenes/bsp_interpenetrating.toml", "-o"])
+        .arg(&out)
+        .args(["--visibility", "bsp", "--json"])
+        .output()
+        .expect("runs");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(v["visibility"], "bsp");
+    let img =
+        phong_oracle::image_io::read(&out, phong_oracle::scene::Encoding::Linear).expect("EXR");
+    let (_, zbuffer) = images(&fixture());
+    assert_eq!(img.width, zbuffer.width);
+    // EXR holds f32: compare after the same narrowing.
+    let narrowed = |p: &[f64; 4]| p.map(|x| x as f32);
+    let same = img
+        .pixels
+        .iter()
+        .zip(&zbuffer.pixels)
+        .all(|(a, b)| narrowed(a) == narrowed(b));
+    assert!(
+        same,
+        "the CLI's BSP render equals the z-buffer image of the fixture"
+    );
+}

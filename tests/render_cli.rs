@@ -202,10 +202,7 @@ fn bad_options_are_errors() {
         &run(&["render", scene, "-o", out, "--renderer", "fast"]),
         &["fast", "not available"],
     );
-    assert_error(
-        &run(&["render", scene, "-o", out, "--visibility", "bsp"]),
-        &["BSP", "--visibility zbuffer"],
-    );
+    // `--visibility bsp` works since the BSP module landed (tests/bsp_render.rs).
     let missing = dir.path().join("missing.toml");
     assert_error(
         &run(&["render", missing.to_str().unwrap(), "-o", out]),
