@@ -251,7 +251,7 @@ fn sliver_from_a_near_miss_split_is_kept_and_well_formed() {
 
 /// The convex paraboloid mesh: every triangle has all others behind or in front of it, so the
 /// textbook tree is a chain exactly as deep as the mesh.
-fn deep_chain(cols: usize, rows: usize) {
+fn deep_chain(cols: usize, rows: usize, heuristic_too: bool) {
     let input = named(paraboloid(cols, rows));
     let n = input.len();
     let t = Tree::build(&input, BuildOrder::Textbook);
@@ -277,12 +277,12 @@ fn deep_chain(cols: usize, rows: usize) {
 fn deep_chain_of_10082_triangles_builds_and_traverses_without_recursion() {
     // 2 x 71 x 71 = 10,082 triangles, depth 10,082: deeper than recursion with a frame per level
     // of a few hundred bytes survives on a 2 MiB test thread.
-    deep_chain(72, 72);
+    deep_chain(72, 72, true);
 }
 
 #[test]
-#[ignore = "about 10 s in the test profile; run with --ignored"]
+#[ignore = "about 90 s in the test profile on a loaded 2-core machine (n^2-ish build); run with --ignored"]
 fn deep_chain_of_100000_triangles() {
     // 2 x 250 x 200 = 100,000 triangles.
-    deep_chain(251, 201);
+    deep_chain(251, 201, false);
 }
