@@ -265,12 +265,14 @@ fn deep_chain(cols: usize, rows: usize, heuristic_too: bool) {
         let order = t.order(eye);
         assert_eq!(order.len(), n);
     }
-    let h = Tree::build(&input, BuildOrder::Heuristic);
-    assert_eq!(
-        h.depth(),
-        n,
-        "no choice of splitter shortens a convex chain"
-    );
+    if heuristic_too {
+        let h = Tree::build(&input, BuildOrder::Heuristic);
+        assert_eq!(
+            h.depth(),
+            n,
+            "no choice of splitter shortens a convex chain"
+        );
+    }
 }
 
 #[test]
