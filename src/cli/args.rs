@@ -12,7 +12,6 @@ pub(crate) fn vec3(s: &str) -> Result<DVec3, String> {
 }
 
 /// `X,Y` as two finite numbers.
-#[allow(dead_code)]
 pub(crate) fn vec2(s: &str) -> Result<DVec2, String> {
     let v = numbers(s)?;
     match v[..] {

@@ -110,13 +110,6 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
         deviations: Default::default(),
         progress: std::io::stderr().is_terminal() && !a.json,
     };
-    if render::effective_visibility(&scene, &opts) == Visibility::Bsp {
-        bail!(
-            "{}: BSP visibility is not available in this build yet; render with --visibility zbuffer \
-             (the same image for scenes without interpenetrating polygons)",
-            a.scene.display()
-        );
-    }
     if a.explain && !a.json {
         eprintln!("note: --explain describes the fast renderer's plan; the reference has one plan");
     }
@@ -147,7 +140,10 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
             "height": img.height,
             "renderer": "reference",
             "shading": shading,
-            "visibility": "zbuffer",
+            "visibility": match render::effective_visibility(&scene, &opts) {
+                Visibility::ZBuffer => "zbuffer",
+                Visibility::Bsp => "bsp",
+            },
             "spp": spp,
             "triangles": scene.triangles.len(),
             "covered_pixels": covered,

@@ -39,10 +39,8 @@
 //! illumination-level ones are applied inside [`Lighting`]; the encoding-level ones
 //! (`srgb_missing`, `srgb_twice`) belong to whoever encodes the PNG.
 //!
-//! BSP visibility (`visibility = "bsp"`) is drawn by [`render_painter`] from fragments in
-//! back-to-front order, which the BSP module supplies; until it lands, [`render`] draws a
-//! `bsp` scene with the z-buffer (TODO(bsp): call the BSP ordering here), which gives the same
-//! image for scenes without interpenetration.
+//! BSP visibility (`visibility = "bsp"`) is drawn by [`render_painter`] from the fragments of
+//! the scene's BSP tree in back-to-front order from the camera ([`super::bsp::painter_fragments`]).
 
 use super::camera::ViewCamera;
 use super::clip::{ClipVertex, clip_polygon};
@@ -110,8 +108,9 @@ pub fn sample_position(c: u32, k: u32, corner: bool) -> f64 {
 /// If `opts.spp` is given and is not a square number in 1..=[`MAX_SAMPLES_PER_PIXEL`] (the CLI
 /// checks it first; scenes are checked by the loader).
 pub fn render(scene: &Scene, opts: &RenderOptions) -> Image {
-    // TODO(bsp): when the effective visibility is Bsp, draw the BSP module's back-to-front
-    // fragments with `render_painter`. Until then the z-buffer stands in for it.
+    if effective_visibility(scene, opts) == Visibility::Bsp {
+        return render_painter(scene, opts, &super::bsp::painter_fragments(scene));
+    }
     let setup = Setup::new(scene, opts, true);
     let polys = scene
         .triangles
