@@ -33,6 +33,40 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 
 // ---- fast path --------------------------------------------------------------------------------
 
+/// Relative error of the fast path's vectorised `max(0, x)^n = exp2(n log2 x)` (`fast::simd`), as
+/// a function of y = n log2 x, in units of U32.
+///
+/// Derivation. log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
+/// round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the factor log2(e) 3u:
+/// 8u relative on log2 m, whose magnitude is <= |log2 x|; adding the exponent rounds once more:
+/// |d log2 x| <= 9u |log2 x| + 1.1e-9 (series truncation t^11 / 11 with |t| <= 0.1716, times
+/// log2 e). y = n log2 x rounds once: |dy| <= 10u |y| + 1.1e-9 n. exp2: y - round(y) is exact,
+/// g = f ln 2 rounds twice, the degree-7 Horner polynomial (7 mul + 7 add, value in [0.7, 1.42])
+/// 8u, truncation 5e-9 < 0.1u, scaling by 2^k exact: 10u. An error dy in y is a relative error
+/// ln 2 dy in 2^y. Total: 10u + ln 2 (10u |y| + 1.1e-9 n), doubled for second-order terms and
+/// margin.
+pub fn fast_pow_rel(y_abs: f64, n: f64) -> f64 {
+    2.0 * (10.0 * U32 + std::f64::consts::LN_2 * (10.0 * U32 * y_abs + 1.1e-9 * n))
+}
+
+/// Absolute error bound of the fast `max(0, x)^n` for an exact value `want` = x^n: the relative
+/// bound of [`fast_pow_rel`] at y = log2(want), plus 2^-125 for results the fast path flushes to
+/// zero (y < -126) or that go subnormal in the final scaling. Units: the power's own (<= 1).
+pub fn fast_pow_abs(want: f64, n: f64) -> f64 {
+    let y = if want > 0.0 { want.log2().abs() } else { 0.0 };
+    want * fast_pow_rel(y, n) + 2f64.powi(-125)
+}
+
+/// Plane thickness of the fast path's own BSP (`fast::bsp`), relative to `Scene::extent()`.
+///
+/// Derivation: a vertex's signed distance n.P - d is computed in f64 from world positions of
+/// magnitude <= extent (plus the eye's offset, which the scene bounds include): about 8 operations,
+/// each with relative error U64 of the extent, so round-off is below gamma(8) extent = 8.9e-16
+/// extent; split points carry one more interpolation (a few U64). 1e-9 is six orders above that
+/// (vertices shared by adjacent triangles classify the same way) and far below any feature of a
+/// scene one would draw (a 1 km scene: 1 micrometre). Units: world length / world length.
+pub const FAST_BSP_PLANE_EPS_REL: f64 = 1e-9;
+
 // ---- image comparison -------------------------------------------------------------------------
 
 // ---- grading ----------------------------------------------------------------------------------

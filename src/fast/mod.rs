@@ -1,1 +1,106 @@
-//! TODO
+//! The fast f32 rasterizer: the same scenes and conventions as the reference (SPEC sections 2-5),
+//! tiled, multi-threaded, eight samples per step, paying only for the effects a scene calls for.
+//!
+//! Split by trust: this module never imports `crate::reference`. It reads the shared
+//! [`crate::scene`] types and computes everything itself; the two renderers meet only where
+//! images are compared (tests, benchmarks, `diff`).
+//!
+//! Pipeline (one module per stage):
+//! - [`plan`]: the effects the scene calls for ([`crate::scene::Effects`]) and the kernel that
+//!   runs; `render --explain` prints it.
+//! - [`setup`]: camera-relative f32 transform, homogeneous near/far and guard-band clipping,
+//!   8-subpixel-bit snapping, interpolation planes.
+//! - [`bin`]: 64 x 64 tile binning in draw order.
+//! - [`raster`]: integer edge functions with the top-left rule, 8 x 8 block trivial accept /
+//!   reject, 8-wide evaluation, early depth test.
+//! - [`kernels`]: the shading kernels, specialised per effect set.
+//! - [`bsp`]: the fast path's own BSP order for painter's drawing.
+//! - [`simd`]: the 8-lane types, compiled for AVX2+FMA (chosen at run time) and a portable
+//!   fallback, which give the same bits.
+//!
+//! Choices where SPEC is silent (documented in the README material too):
+//! - A vertex normal of zero length (no normal could be had) is replaced by the face normal, for
+//!   Gouraud and Phong alike; an interpolated Phong normal of zero length uses the face normal
+//!   (SPEC section 5).
+//! - Perspective-correct barycentrics are clamped to [0, 1] per sample, so samples covered by the
+//!   snapped triangle but just outside the exact one do not extrapolate attributes.
+//! - Multi-sampling: a pixel's colour is the mean over its k x k samples of the shaded colour
+//!   where covered and the background where not; alpha is the covered fraction.
+//! - Uncovered pixels hold the background colour with alpha 0.
+//! - Depth: the z-buffer stores 1/w (perspective; larger is nearer) or minus the view depth
+//!   (orthographic), interpolated linearly in screen space; ties keep the first drawn (`GL_LESS`).
+
+pub mod bin;
+pub mod bsp;
+pub mod kernels;
+pub mod plan;
+pub mod raster;
+pub mod render;
+pub mod setup;
+pub mod simd;
+
+pub use bsp::{Fragment, painter_order};
+pub use kernels::KernelId;
+pub use plan::{Plan, plan};
+pub use simd::Isa;
+
+use crate::image_io::Image;
+use crate::scene::{Scene, Shading, Visibility};
+use std::path::PathBuf;
+
+/// How to render. `Default`: the scene's own settings, specialised kernel, all cores, no bar.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FastOptions {
+    /// Override every triangle's shading mode.
+    pub shading: Option<Shading>,
+    /// Override `[render] visibility`.
+    pub visibility: Option<Visibility>,
+    /// Run the all-effects kernel instead of the one specialised to the scene (for tests and
+    /// benchmarks: the two must give the same image).
+    pub force_general: bool,
+    /// Worker threads (None: rayon's global pool).
+    pub threads: Option<usize>,
+    /// Show a progress bar on stderr (hidden when stderr is not a terminal).
+    pub progress: bool,
+    /// Force an instruction set (None: the best the CPU has, [`Isa::detect`]). Both give the
+    /// same bits; the tests check it.
+    pub isa: Option<Isa>,
+}
+
+/// Why a fast render could not be made. Always the input's fault or the environment's: the CLI
+/// exits with code 2.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FastError {
+    #[error(
+        "{}: a vertex or light is {distance:.3e} from the eye, beyond the fast path's f32 range ({:.0e}); use --renderer reference",
+        file.display(),
+        render::MAX_RELATIVE_COORD
+    )]
+    OutOfRange { file: PathBuf, distance: f64 },
+    #[error("cannot start the worker threads: {0}")]
+    Threads(String),
+    #[error(
+        "{}: the fast path produced a non-finite value at pixel ({x}, {y}) (a bug: please report it with the scene)",
+        file.display()
+    )]
+    NonFinite { file: PathBuf, x: u32, y: u32 },
+}
+
+/// Renders `scene`: linear RGB with coverage as alpha (f32 results stored as f64), row 0 at the
+/// top, `scene.camera.width x height` pixels.
+pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
+    let p = plan(scene, opts);
+    render::render_with(scene, opts, &p, false)
+}
+
+/// For every pixel (row-major), how many triangles cover its sample: the rasterizer's coverage
+/// with depth testing and shading off, through the same setup, bins, blocks and edge functions
+/// as [`render`]. A mesh that tiles a region must give exactly 1 inside it (SPEC section 3).
+/// Uses one sample per pixel whatever the scene's `samples_per_pixel`.
+pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, FastError> {
+    let mut s = scene.clone();
+    s.render.samples_per_pixel = 1;
+    let p = plan(&s, opts);
+    let img = render::render_with(&s, opts, &p, true)?;
+    Ok(img.pixels.iter().map(|p| p[3] as u32).collect())
+}

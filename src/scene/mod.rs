@@ -4,11 +4,13 @@
 //! every direction that must be a direction is non-zero. Both renderers read the same `Scene`
 //! and compute independently from it ("share types, not algorithms").
 
+pub mod effects;
 mod error;
 mod file;
 mod load;
 mod obj;
 
+pub use effects::Effects;
 pub use error::SceneError;
 pub use load::{load, load_scene, load_segments, parse_str};
 

@@ -1,0 +1,60 @@
+//! Tile binning: each setup triangle is listed in every 64 x 64 tile its pixel bounding box
+//! touches, in draw order, so that each tile can be rasterized by one thread without sharing
+//! pixels and without sorting.
+//!
+//! Bins are per chunk of consecutive primitives (setup runs in parallel over chunks of a fixed
+//! size, independent of the thread count); a tile walks the chunks in order, so the draw order is
+//! the primitives' order whatever the parallelism.
+
+use super::raster::{Chunk, TILE};
+use super::setup::RasterTri;
+
+/// Tile counts across and down for an image.
+pub fn tiles(width: u32, height: u32) -> (usize, usize) {
+    (
+        (width as usize).div_ceil(TILE),
+        (height as usize).div_ceil(TILE),
+    )
+}
+
+/// Bins `tris` (already in draw order) into a CSR chunk over `tiles_x * tiles_y` tiles.
+pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
+    let n = tiles_x * tiles_y;
+    let range = |t: &RasterTri| {
+        (
+            t.bbox[0] as usize / TILE,
+            t.bbox[1] as usize / TILE,
+            t.bbox[2] as usize / TILE,
+            t.bbox[3] as usize / TILE,
+        )
+    };
+    let mut counts = vec![0u32; n + 1];
+    for t in &tris {
+        let (x0, y0, x1, y1) = range(t);
+        for ty in y0..=y1 {
+            for tx in x0..=x1 {
+                counts[ty * tiles_x + tx + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        counts[i + 1] += counts[i];
+    }
+    let mut fill = counts.clone();
+    let mut items = vec![0u32; counts[n] as usize];
+    for (i, t) in tris.iter().enumerate() {
+        let (x0, y0, x1, y1) = range(t);
+        for ty in y0..=y1 {
+            for tx in x0..=x1 {
+                let slot = &mut fill[ty * tiles_x + tx];
+                items[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+        }
+    }
+    Chunk {
+        tris,
+        offsets: counts,
+        items,
+    }
+}

@@ -1,0 +1,121 @@
+//! The plan of a fast render: which effects the scene calls for, which kernel runs, and how the
+//! work is split. `render --explain` prints it.
+
+use super::FastOptions;
+use super::kernels::KernelId;
+use super::raster::TILE;
+use super::simd::Isa;
+use crate::scene::{Effects, Scene, Shading, Visibility};
+use std::fmt;
+
+/// What [`super::render`] will do for a scene and options.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub effects: Effects,
+    /// The kernel that runs (the general one when `force_general`).
+    pub kernel: KernelId,
+    /// The kernel the effects alone would pick.
+    pub specialised: KernelId,
+    pub force_general: bool,
+    /// Triangles per shading mode (after `--shading`), flat / Gouraud / Phong.
+    pub shading_counts: [usize; 3],
+    pub visibility: Visibility,
+    pub isa: Isa,
+    pub threads: usize,
+    pub tiles: (usize, usize),
+    /// Samples per pixel side (k of k x k).
+    pub k: u32,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: usize,
+}
+
+/// The plan for `scene` under `opts`.
+pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
+    let effects = Effects::of(scene);
+    let specialised = KernelId::specialised(&effects, scene.render.specular);
+    let kernel = if opts.force_general {
+        KernelId::general(scene.render.specular)
+    } else {
+        specialised
+    };
+    let mut shading_counts = [0; 3];
+    for t in &scene.triangles {
+        let s = opts.shading.unwrap_or(t.shading);
+        shading_counts[s as usize] += 1;
+    }
+    let k = (scene.render.samples_per_pixel as f64).sqrt().round() as u32;
+    let c = &scene.camera;
+    Plan {
+        effects,
+        kernel,
+        specialised,
+        force_general: opts.force_general,
+        shading_counts,
+        visibility: opts.visibility.unwrap_or(scene.render.visibility),
+        isa: opts.isa.unwrap_or_else(Isa::detect),
+        threads: opts
+            .threads
+            .unwrap_or_else(rayon::current_num_threads)
+            .max(1),
+        tiles: (
+            (c.width as usize).div_ceil(TILE),
+            (c.height as usize).div_ceil(TILE),
+        ),
+        k: k.max(1),
+        width: c.width,
+        height: c.height,
+        triangles: scene.triangles.len(),
+    }
+}
+
+impl fmt::Display for Plan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "fast renderer plan")?;
+        writeln!(
+            f,
+            "  image      {} x {}, {} sample(s) per pixel, {} x {} tiles of {TILE} x {TILE}",
+            self.width,
+            self.height,
+            self.k * self.k,
+            self.tiles.0,
+            self.tiles.1
+        )?;
+        let [fl, go, ph] = self.shading_counts;
+        writeln!(
+            f,
+            "  triangles  {} (flat {fl}, Gouraud {go}, Phong {ph})",
+            self.triangles
+        )?;
+        writeln!(
+            f,
+            "  visibility {}",
+            match self.visibility {
+                Visibility::ZBuffer => "z-buffer (f32 1/w, early depth test before shading)",
+                Visibility::Bsp =>
+                    "painter's order from the fast path's own BSP tree, no depth test",
+            }
+        )?;
+        writeln!(f, "  effects")?;
+        for n in &self.effects.notes {
+            writeln!(f, "    {n}")?;
+        }
+        writeln!(f, "  kernel     {}", self.kernel.describe())?;
+        if self.force_general && self.kernel != self.specialised {
+            writeln!(
+                f,
+                "             (forced general; the effects alone would run: {})",
+                self.specialised.describe()
+            )?;
+        }
+        let shaded_per_pixel = self.shading_counts[Shading::Phong as usize] > 0;
+        if !shaded_per_pixel {
+            writeln!(
+                f,
+                "             run per vertex / per triangle only (no Phong-shaded triangles)"
+            )?;
+        }
+        writeln!(f, "  simd       {}", self.isa.name())?;
+        write!(f, "  threads    {}", self.threads)
+    }
+}

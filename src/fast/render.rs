@@ -1,0 +1,375 @@
+//! The frame: per-source-triangle preparation (vertex and face colours), setup and binning in
+//! parallel chunks, then the tile rows in parallel.
+//!
+//! Every parallel split is by data of a fixed size (chunks of [`CHUNK`] primitives, rows of
+//! tiles), never by thread count, and each output pixel is computed by exactly one tile in draw
+//! order: the image is the same bits for any number of threads.
+
+use super::bin::{bin, tiles};
+use super::bsp::{Fragment, painter_order};
+use super::kernels::{KernelId, MaterialF, Shader, shade};
+use super::plan::Plan;
+use super::raster::{Chunk, Frame, SourceTri, TILE, TileBuf, tile_row};
+use super::setup::{ClipVertex, View, setup_polygon};
+use super::simd::{F8, Isa, LANES, V8};
+use super::{FastError, FastOptions};
+use crate::image_io::Image;
+use crate::scene::{FlatColor, Scene, Shading, Visibility};
+use glam::DVec3;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+/// Primitives per setup chunk.
+pub const CHUNK: usize = 4096;
+
+/// Largest camera-relative coordinate the f32 pipeline accepts: squares of distances (light
+/// attenuation, normalisation) must stay far from f32's 3.4e38.
+pub const MAX_RELATIVE_COORD: f64 = 1e15;
+
+type TileRowFn = fn(&Frame, usize, &mut [[f64; 4]], &mut TileBuf);
+type SourcesFn = fn(&Scene, &Shader, &[usize], &mut [SourceTri], Shading, bool);
+
+/// The kernel-specialised entry points for one (kernel, ISA) pair.
+#[derive(Clone, Copy)]
+struct Entry {
+    tile_row: TileRowFn,
+    sources: SourcesFn,
+}
+
+macro_rules! entry {
+    ($s:literal, $r:literal, $a:literal, $isa:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn tile_avx2(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) {
+            tile_row::<$s, $r, $a>(f, ty, out, b)
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn src_avx2(
+            sc: &Scene,
+            sh: &Shader,
+            idx: &[usize],
+            out: &mut [SourceTri],
+            o: Shading,
+            has_o: bool,
+        ) {
+            prepare::<$s, $r, $a>(sc, sh, idx, out, o, has_o)
+        }
+        fn tile_portable(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) {
+            tile_row::<$s, $r, $a>(f, ty, out, b)
+        }
+        fn src_portable(
+            sc: &Scene,
+            sh: &Shader,
+            idx: &[usize],
+            out: &mut [SourceTri],
+            o: Shading,
+            has_o: bool,
+        ) {
+            prepare::<$s, $r, $a>(sc, sh, idx, out, o, has_o)
+        }
+        match $isa {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => Entry {
+                // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and
+                // ("fma") returned true.
+                tile_row: |f, ty, out, b| unsafe { tile_avx2(f, ty, out, b) },
+                sources: |sc, sh, idx, out, o, h| unsafe { src_avx2(sc, sh, idx, out, o, h) },
+            },
+            _ => Entry {
+                tile_row: tile_portable,
+                sources: src_portable,
+            },
+        }
+    }};
+}
+
+fn entry(k: KernelId, isa: Isa) -> Entry {
+    match (k.spec, k.rgb, k.att) {
+        (0, false, false) => entry!(0, false, false, isa),
+        (0, false, true) => entry!(0, false, true, isa),
+        (0, true, false) => entry!(0, true, false, isa),
+        (0, true, true) => entry!(0, true, true, isa),
+        (1, false, false) => entry!(1, false, false, isa),
+        (1, false, true) => entry!(1, false, true, isa),
+        (1, true, false) => entry!(1, true, false, isa),
+        (1, true, true) => entry!(1, true, true, isa),
+        (_, false, false) => entry!(2, false, false, isa),
+        (_, false, true) => entry!(2, false, true, isa),
+        (_, true, false) => entry!(2, true, false, isa),
+        (_, true, true) => entry!(2, true, true, isa),
+    }
+}
+
+fn f3(v: DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// Builds the [`SourceTri`]s of the triangles `idx` (zero-area ones get a zero face normal and
+/// are never drawn): camera-relative positions, normals, and the colours of flat and Gouraud
+/// triangles, shaded eight at a time by the specialised kernel.
+#[inline(always)]
+fn prepare<const S: u8, const R: bool, const A: bool>(
+    scene: &Scene,
+    sh: &Shader,
+    idx: &[usize],
+    out: &mut [SourceTri],
+    override_mode: Shading,
+    has_override: bool,
+) {
+    let eye = scene.camera.eye;
+    for (o, &i) in out.iter_mut().zip(idx) {
+        let t = &scene.triangles[i];
+        // Face normal from world positions in f64 (differences are translation-exact enough:
+        // |P| 1e5 gives 1e-11 absolute), narrowed once.
+        let face = t.face_normal().map_or([0.0; 3], f3);
+        let p = t.p.map(|v| f3(v - eye));
+        let n = t.n.map(|v| if v == DVec3::ZERO { face } else { f3(v) });
+        *o = SourceTri {
+            p,
+            n,
+            face,
+            colour: [[0.0; 3]; 3],
+            material: t.material as u32,
+            shading: if has_override {
+                override_mode
+            } else {
+                t.shading
+            },
+        };
+    }
+    // Shading requests: (slot in `out`, colour slot, position, normal), batched by material.
+    let provoking = scene.render.flat_color == FlatColor::ProvokingVertex;
+    let mut batch: Vec<(usize, usize, [f32; 3], [f32; 3])> = Vec::with_capacity(LANES);
+    let mut batch_mat = u32::MAX;
+    let flush =
+        |batch: &mut Vec<(usize, usize, [f32; 3], [f32; 3])>, mat: u32, out: &mut [SourceTri]| {
+            if batch.is_empty() {
+                return;
+            }
+            let mut p = V8::splat([0.0; 3]);
+            let mut n = V8::splat([0.0, 0.0, 1.0]);
+            for (l, (_, _, bp, bn)) in batch.iter().enumerate() {
+                p.x.0[l] = bp[0];
+                p.y.0[l] = bp[1];
+                p.z.0[l] = bp[2];
+                n.x.0[l] = bn[0];
+                n.y.0[l] = bn[1];
+                n.z.0[l] = bn[2];
+            }
+            let m: &MaterialF = &sh.materials[mat as usize];
+            let c: [F8; 3] = shade::<S, R, A>(sh, m, p, n, [0.0, 0.0, 1.0]);
+            for (l, &(slot, cs, _, _)) in batch.iter().enumerate() {
+                out[slot].colour[cs] = [c[0].0[l], c[1].0[l], c[2].0[l]];
+            }
+            batch.clear();
+        };
+    for slot in 0..out.len() {
+        let s = out[slot];
+        if s.face == [0.0; 3] || s.shading == Shading::Phong {
+            continue;
+        }
+        let requests: [(usize, [f32; 3], [f32; 3]); 3];
+        let count = match s.shading {
+            Shading::Flat if provoking => {
+                requests = [(0, s.p[2], s.n[2]); 3];
+                1
+            }
+            Shading::Flat => {
+                let c = |k: usize| (s.p[0][k] + s.p[1][k] + s.p[2][k]) / 3.0;
+                requests = [(0, [c(0), c(1), c(2)], s.face); 3];
+                1
+            }
+            _ => {
+                requests = [
+                    (0, s.p[0], s.n[0]),
+                    (1, s.p[1], s.n[1]),
+                    (2, s.p[2], s.n[2]),
+                ];
+                3
+            }
+        };
+        for &(cs, p, n) in &requests[..count] {
+            if s.material != batch_mat || batch.len() == LANES {
+                flush(&mut batch, batch_mat, out);
+                batch_mat = s.material;
+            }
+            batch.push((slot, cs, p, n));
+        }
+    }
+    flush(&mut batch, batch_mat, out);
+}
+
+/// Renders with the given plan (see [`super::render`]).
+pub(crate) fn render_with(
+    scene: &Scene,
+    opts: &FastOptions,
+    plan: &Plan,
+    count: bool,
+) -> Result<Image, FastError> {
+    let eye = scene.camera.eye;
+    let far = scene
+        .triangles
+        .iter()
+        .flat_map(|t| t.p)
+        .chain(scene.lights.iter().filter_map(|l| match l {
+            crate::scene::Light::Point { position, .. } => Some(*position),
+            _ => None,
+        }))
+        .map(|p| (p - eye).abs().max_element())
+        .fold(0.0, f64::max);
+    if far > MAX_RELATIVE_COORD {
+        return Err(FastError::OutOfRange {
+            file: scene.path.clone(),
+            distance: far,
+        });
+    }
+    let run = || render_inner(scene, opts, plan, count);
+    let img = match opts.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| FastError::Threads(e.to_string()))?
+            .install(run),
+        None => run(),
+    };
+    if let Some(i) = img
+        .pixels
+        .iter()
+        .position(|p| p.iter().any(|v| !v.is_finite()))
+    {
+        let w = img.width as usize;
+        return Err(FastError::NonFinite {
+            file: scene.path.clone(),
+            x: (i % w) as u32,
+            y: (i / w) as u32,
+        });
+    }
+    Ok(img)
+}
+
+fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool) -> Image {
+    let effects = &plan.effects;
+    let shader = Shader::new(scene, effects, opts.force_general);
+    let e = entry(plan.kernel, plan.isa);
+    let view = View::new(&scene.camera, plan.k);
+    let (tx, ty) = tiles(scene.camera.width, scene.camera.height);
+
+    // 1. Source triangles.
+    let n = scene.triangles.len();
+    let mut sources = vec![
+        SourceTri {
+            p: [[0.0; 3]; 3],
+            n: [[0.0; 3]; 3],
+            face: [0.0; 3],
+            colour: [[0.0; 3]; 3],
+            material: 0,
+            shading: Shading::Flat,
+        };
+        n
+    ];
+    let (ov, has_ov) = match opts.shading {
+        Some(s) => (s, true),
+        None => (Shading::Flat, false),
+    };
+    sources
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, out)| {
+            let idx: Vec<usize> = (c * CHUNK..c * CHUNK + out.len()).collect();
+            (e.sources)(scene, &shader, &idx, out, ov, has_ov)
+        });
+
+    // 2. Setup and binning, in chunks of primitives in draw order.
+    let eye = scene.camera.eye;
+    let clip_vertex = |p: DVec3, bary: [f32; 3]| ClipVertex {
+        c: view.clip(f3(p - eye)),
+        bary,
+    };
+    let chunks: Vec<Chunk> = match plan.visibility {
+        Visibility::ZBuffer => (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut tris = Vec::new();
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let s = &sources[i];
+                    if s.face == [0.0; 3] {
+                        continue;
+                    }
+                    let v = [
+                        ClipVertex {
+                            c: view.clip(s.p[0]),
+                            bary: [1.0, 0.0, 0.0],
+                        },
+                        ClipVertex {
+                            c: view.clip(s.p[1]),
+                            bary: [0.0, 1.0, 0.0],
+                        },
+                        ClipVertex {
+                            c: view.clip(s.p[2]),
+                            bary: [0.0, 0.0, 1.0],
+                        },
+                    ];
+                    setup_polygon(&view, i as u32, &v, &mut |t| tris.push(t));
+                }
+                bin(tris, tx, ty)
+            })
+            .collect(),
+        Visibility::Bsp => {
+            let order: Vec<Fragment> = painter_order(scene);
+            order
+                .par_chunks(CHUNK)
+                .map(|frags| {
+                    let mut tris = Vec::new();
+                    for fr in frags {
+                        let b = |k: usize| fr.verts[k].1.map(|x| x as f32);
+                        let v0 = clip_vertex(fr.verts[0].0, b(0));
+                        for k in 1..fr.verts.len().saturating_sub(1) {
+                            let v = [
+                                v0,
+                                clip_vertex(fr.verts[k].0, b(k)),
+                                clip_vertex(fr.verts[k + 1].0, b(k + 1)),
+                            ];
+                            setup_polygon(&view, fr.source, &v, &mut |t| tris.push(t));
+                        }
+                    }
+                    bin(tris, tx, ty)
+                })
+                .collect()
+        }
+    };
+
+    // 3. Tiles.
+    let bg = f3(scene.render.background);
+    let frame = Frame {
+        view,
+        shader: &shader,
+        sources: &sources,
+        chunks: &chunks,
+        depth_test: plan.visibility == Visibility::ZBuffer && !count,
+        count,
+        background: bg,
+        tiles_x: tx,
+    };
+    let w = scene.camera.width as usize;
+    let mut img = Image::new(scene.camera.width, scene.camera.height, [0.0; 4]);
+    let bar = if opts.progress {
+        let b = ProgressBar::with_draw_target(Some(ty as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("fast render {bar:40} {pos}/{len} tile rows {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    img.pixels
+        .par_chunks_mut(TILE * w)
+        .enumerate()
+        .for_each_init(TileBuf::new, |buf, (row, out)| {
+            (e.tile_row)(&frame, row, out, buf);
+            bar.inc(1);
+        });
+    bar.finish_and_clear();
+    img
+}

@@ -1,0 +1,399 @@
+//! Triangle setup: from camera-relative f32 positions to snapped raster triangles ready to bin.
+//!
+//! - **Camera-relative.** Positions reach f32 only after the eye is subtracted in f64
+//!   (`(P - eye) as f32`), so a scene translated 1e5 from the origin loses nothing: f32's relative
+//!   precision applies to distances from the eye, not from the world origin.
+//! - **Homogeneous clipping** against the near and far planes (SPEC section 2) and a guard band
+//!   (below), Sutherland-Hodgman on the homogeneous vertex (x, y, depth, w). An intersection on an
+//!   edge is always computed from the inside vertex toward the outside one, so two triangles that
+//!   share an edge get the very same new vertex and stay watertight.
+//! - **Guard band.** x and y are clipped only where raster coordinates would leave
+//!   +-[`GUARD_PX`] (virtual pixels), far outside any image: huge triangles are clipped where it
+//!   cannot change coverage, and snapped coordinates stay below 2^29, so every edge-function
+//!   product fits an i64 (2 * 2^30 * 2^30 = 2^61 < 2^63).
+//! - **Snapping** to 8 subpixel bits (1/256 pixel), as GPUs and llvmpipe do. A vertex snaps as a
+//!   function of its own coordinates only, so shared vertices stay shared.
+//! - **Orientation.** Both windings are drawn (SPEC section 3): a triangle of negative snapped
+//!   area has two vertices swapped. Zero snapped area draws nothing.
+//! - **Interpolation planes** (screen-linear Q = 1/w, U_i = lambda_i / w_i and a depth key) are
+//!   built in f64 from the *unsnapped* raster positions, so attributes carry f32 round-off but not
+//!   the 1/512-pixel snapping offset; for slivers whose unsnapped area is tiny or of the other
+//!   sign the snapped positions are used instead.
+//!
+//! Multi-sampling (`samples_per_pixel` = k^2): raster space is a virtual image k times wider and
+//! higher, whose sample centres are exactly the k x k stratified grid of SPEC section 1; pass
+//! (i, j) of a pixel tile evaluates virtual sample (x k + i, y k + j).
+
+use crate::scene::{Camera, Projection};
+use glam::DVec3;
+
+/// Subpixel bits of snapped coordinates.
+pub const SUBPIXEL_BITS: u32 = 8;
+/// 2^SUBPIXEL_BITS: fixed-point units per (virtual) pixel.
+pub const SUBPIXEL: i64 = 1 << SUBPIXEL_BITS;
+/// Guard band: raster coordinates are kept within +-2^21 virtual pixels.
+pub const GUARD_PX: f64 = (1u64 << 21) as f64;
+
+/// The camera as the fast path uses it: rotation into view space (camera-relative, so no
+/// translation), projection scales, clip distances, virtual raster size.
+#[derive(Debug, Clone, Copy)]
+pub struct View {
+    /// Rows: right, up, back (view = rot * (P - eye)); view space looks down -Z.
+    pub rot: [[f32; 3]; 3],
+    pub perspective: bool,
+    /// Clip x = sx * view x, clip y = sy * view y.
+    pub sx: f32,
+    pub sy: f32,
+    pub near: f32,
+    pub far: f32,
+    /// Virtual raster size (pixels times k).
+    pub wv: f64,
+    pub hv: f64,
+    /// Samples per pixel side.
+    pub k: u32,
+    pub width: u32,
+    pub height: u32,
+    /// Guard band limits on x / w and y / w.
+    gx: f32,
+    gy: f32,
+}
+
+impl View {
+    /// `k` samples per pixel side.
+    pub fn new(c: &Camera, k: u32) -> View {
+        let f = (c.target - c.eye).normalize();
+        let r = f.cross(c.up).normalize();
+        let u = r.cross(f);
+        let b = -f;
+        let row = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
+        let aspect = c.width as f64 / c.height as f64;
+        let (perspective, sx, sy) = match c.projection {
+            Projection::Perspective { fov_y_deg } => {
+                let t = (fov_y_deg.to_radians() / 2.0).tan();
+                (true, 1.0 / (t * aspect), 1.0 / t)
+            }
+            Projection::Orthographic { height } => (false, 2.0 / (height * aspect), 2.0 / height),
+        };
+        let wv = c.width as f64 * k as f64;
+        let hv = c.height as f64 * k as f64;
+        View {
+            rot: [row(r), row(u), row(b)],
+            perspective,
+            sx: sx as f32,
+            sy: sy as f32,
+            near: c.near as f32,
+            far: c.far as f32,
+            wv,
+            hv,
+            k,
+            width: c.width,
+            height: c.height,
+            // xr = (x/w + 1) / 2 * wv within +-GUARD_PX  <=  |x/w| <= 2 GUARD_PX / wv - 1.
+            gx: (2.0 * GUARD_PX / wv - 1.0) as f32,
+            gy: (2.0 * GUARD_PX / hv - 1.0) as f32,
+        }
+    }
+
+    /// Homogeneous clip vertex of a camera-relative position.
+    #[inline]
+    pub fn clip(&self, p: [f32; 3]) -> Clip {
+        let m = &self.rot;
+        let vx = m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2];
+        let vy = m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2];
+        let vz = m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2];
+        let d = -vz;
+        Clip {
+            x: self.sx * vx,
+            y: self.sy * vy,
+            d,
+            w: if self.perspective { d } else { 1.0 },
+        }
+    }
+
+    /// Signed distances to the six clip planes (inside >= 0): near, far, left, right, bottom, top.
+    #[inline]
+    fn planes(&self, c: &Clip) -> [f32; 6] {
+        [
+            c.d - self.near,
+            self.far - c.d,
+            c.x + self.gx * c.w,
+            self.gx * c.w - c.x,
+            c.y + self.gy * c.w,
+            self.gy * c.w - c.y,
+        ]
+    }
+
+    #[inline]
+    fn outcode(&self, c: &Clip) -> u8 {
+        let p = self.planes(c);
+        let mut o = 0;
+        for (i, &v) in p.iter().enumerate() {
+            // `!(v >= 0)` also marks NaN as outside.
+            if !(v >= 0.0) {
+                o |= 1 << i;
+            }
+        }
+        o
+    }
+}
+
+/// A homogeneous clip-space vertex: x, y (scaled view x, y), view depth d, and w (d or 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clip {
+    pub x: f32,
+    pub y: f32,
+    pub d: f32,
+    pub w: f32,
+}
+
+/// A vertex through clipping: clip position and barycentric coordinates in its source triangle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClipVertex {
+    pub c: Clip,
+    pub bary: [f32; 3],
+}
+
+impl ClipVertex {
+    fn lerp(a: &ClipVertex, b: &ClipVertex, t: f32) -> ClipVertex {
+        let l = |x: f32, y: f32| x + t * (y - x);
+        ClipVertex {
+            c: Clip {
+                x: l(a.c.x, b.c.x),
+                y: l(a.c.y, b.c.y),
+                d: l(a.c.d, b.c.d),
+                w: l(a.c.w, b.c.w),
+            },
+            bary: [
+                l(a.bary[0], b.bary[0]),
+                l(a.bary[1], b.bary[1]),
+                l(a.bary[2], b.bary[2]),
+            ],
+        }
+    }
+}
+
+/// Most vertices a convex polygon can have after clipping a polygon of up to `MAX_IN` vertices
+/// against six planes (each plane adds at most one).
+pub const MAX_IN: usize = 12;
+const MAX_POLY: usize = MAX_IN + 6;
+
+/// A triangle ready for the tile rasterizer.
+#[derive(Debug, Clone, Copy)]
+pub struct RasterTri {
+    /// Snapped virtual raster vertices (fixed point, 1/256 virtual px), positive orientation.
+    pub v: [[i32; 2]; 3],
+    /// Inclusive pixel bounding box over all passes, clamped to the image: x0, y0, x1, y1.
+    pub bbox: [i32; 4],
+    /// Plane origin (virtual pixels).
+    pub origin: [i32; 2],
+    /// Screen-linear planes (c, a, b): value = c + a (X - ox) + b (Y - oy), X, Y virtual pixels.
+    /// 0: Q = sum lambda_i / w_i; 1, 2: U_i = lambda_i / w_i; 3: depth key (larger = nearer).
+    pub planes: [[f32; 3]; 4],
+    /// Source barycentrics of the three vertices (after the orientation swap).
+    pub bary: [[f32; 3]; 3],
+    /// Index of the source triangle in `scene.triangles`.
+    pub source: u32,
+}
+
+/// Clips the polygon `poly` (camera-relative positions with source barycentrics; convex, planar)
+/// and emits its fan triangles through `emit`.
+pub fn setup_polygon(
+    view: &View,
+    source: u32,
+    verts: &[ClipVertex],
+    emit: &mut impl FnMut(RasterTri),
+) {
+    let n = verts.len().min(MAX_IN);
+    let mut and = 0xff;
+    let mut or = 0;
+    for v in &verts[..n] {
+        let o = view.outcode(&v.c);
+        and &= o;
+        or |= o;
+    }
+    if and != 0 {
+        return; // entirely outside one plane
+    }
+    if or == 0 {
+        for i in 1..n.saturating_sub(1) {
+            triangle(view, source, [&verts[0], &verts[i], &verts[i + 1]], emit);
+        }
+        return;
+    }
+    let mut a = [verts[0]; MAX_POLY];
+    let mut b = [verts[0]; MAX_POLY];
+    a[..n].copy_from_slice(&verts[..n]);
+    let mut len = n;
+    for plane in 0..6 {
+        if or & (1 << plane) == 0 {
+            continue;
+        }
+        let mut out = 0;
+        for i in 0..len {
+            let p = &a[i];
+            let q = &a[(i + 1) % len];
+            let dp = view.planes(&p.c)[plane];
+            let dq = view.planes(&q.c)[plane];
+            let pin = dp >= 0.0;
+            let qin = dq >= 0.0;
+            if pin {
+                b[out] = *p;
+                out += 1;
+            }
+            if pin != qin {
+                // From the inside vertex toward the outside one: the same point whichever
+                // triangle the edge belongs to.
+                let v = if pin {
+                    ClipVertex::lerp(p, q, dp / (dp - dq))
+                } else {
+                    ClipVertex::lerp(q, p, dq / (dq - dp))
+                };
+                b[out] = v;
+                out += 1;
+            }
+        }
+        std::mem::swap(&mut a, &mut b);
+        len = out;
+        if len < 3 {
+            return;
+        }
+    }
+    for i in 1..len - 1 {
+        triangle(view, source, [&a[0], &a[i], &a[i + 1]], emit);
+    }
+}
+
+/// Raster position (virtual pixels, f64) of a clip vertex inside the guard band.
+#[inline]
+fn raster(view: &View, c: &Clip) -> [f64; 2] {
+    let iw = 1.0 / c.w as f64;
+    [
+        (c.x as f64 * iw + 1.0) * 0.5 * view.wv,
+        (1.0 - c.y as f64 * iw) * 0.5 * view.hv,
+    ]
+}
+
+#[inline]
+fn snap(r: [f64; 2]) -> [i32; 2] {
+    let s = SUBPIXEL as f64;
+    [(r[0] * s).round() as i32, (r[1] * s).round() as i32]
+}
+
+/// The barycentric planes (c, a, b) of a triangle with raster vertices `r` relative to `o`:
+/// lambda_i(X, Y) = c + a (X - ox) + b (Y - oy).
+fn lambda_planes(r: [[f64; 2]; 3], o: [f64; 2]) -> Option<[[f64; 3]; 3]> {
+    let area =
+        (r[1][0] - r[0][0]) * (r[2][1] - r[0][1]) - (r[1][1] - r[0][1]) * (r[2][0] - r[0][0]);
+    if area == 0.0 || !area.is_finite() {
+        return None;
+    }
+    let mut out = [[0.0; 3]; 3];
+    for (i, plane) in out.iter_mut().enumerate() {
+        // lambda_i = E_jk(p) / area, E_jk(p) = (k - j) x (p - j).
+        let j = r[(i + 1) % 3];
+        let k = r[(i + 2) % 3];
+        let dx = k[0] - j[0];
+        let dy = k[1] - j[1];
+        let a = -dy / area;
+        let b = dx / area;
+        let c = (dx * (o[1] - j[1]) - dy * (o[0] - j[0])) / area;
+        *plane = [c, a, b];
+    }
+    Some(out)
+}
+
+fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut(RasterTri)) {
+    let mut r = [
+        raster(view, &t[0].c),
+        raster(view, &t[1].c),
+        raster(view, &t[2].c),
+    ];
+    let mut v = [snap(r[0]), snap(r[1]), snap(r[2])];
+    let mut t = t;
+    let e = |a: [i32; 2], b: [i32; 2], c: [i32; 2]| -> i64 {
+        (b[0] as i64 - a[0] as i64) * (c[1] as i64 - a[1] as i64)
+            - (b[1] as i64 - a[1] as i64) * (c[0] as i64 - a[0] as i64)
+    };
+    let area = e(v[0], v[1], v[2]);
+    if area == 0 {
+        return;
+    }
+    if area < 0 {
+        v.swap(1, 2);
+        r.swap(1, 2);
+        t.swap(1, 2);
+    }
+    let s = SUBPIXEL as f64;
+    let (mut x0, mut y0, mut x1, mut y1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+    for p in &v {
+        x0 = x0.min(p[0]);
+        y0 = y0.min(p[1]);
+        x1 = x1.max(p[0]);
+        y1 = y1.max(p[1]);
+    }
+    // Pixel x holds virtual samples x k + i + 1/2, i < k: conservative pixel range.
+    let k = view.k as i64;
+    let px = |f: i32| (f as i64).div_euclid(SUBPIXEL * k);
+    let bbox = [
+        px(x0).max(0),
+        px(y0).max(0),
+        px(x1).min(view.width as i64 - 1),
+        px(y1).min(view.height as i64 - 1),
+    ];
+    if bbox[0] > bbox[2] || bbox[1] > bbox[3] {
+        return;
+    }
+    let origin = [
+        (x0 as i64).div_euclid(SUBPIXEL) as i32,
+        (y0 as i64).div_euclid(SUBPIXEL) as i32,
+    ];
+    let o = [origin[0] as f64, origin[1] as f64];
+    let snapped = v.map(|p| [p[0] as f64 / s, p[1] as f64 / s]);
+    let snapped_area = area.unsigned_abs() as f64 / (s * s);
+    let unsnapped_ok = {
+        let ua =
+            (r[1][0] - r[0][0]) * (r[2][1] - r[0][1]) - (r[1][1] - r[0][1]) * (r[2][0] - r[0][0]);
+        ua > snapped_area / 1024.0
+    };
+    let lam = if unsnapped_ok {
+        lambda_planes(r, o)
+    } else {
+        None
+    }
+    .or_else(|| lambda_planes(snapped, o));
+    let Some(lam) = lam else { return };
+    let q = if view.perspective {
+        t.map(|v| 1.0 / v.c.w as f64)
+    } else {
+        [1.0; 3]
+    };
+    let key = if view.perspective {
+        q
+    } else {
+        t.map(|v| -(v.c.d as f64))
+    };
+    let comb = |w: [f64; 3]| -> [f32; 3] {
+        let mut p = [0.0; 3];
+        for (k, v) in p.iter_mut().enumerate() {
+            *v = (lam[0][k] * w[0] + lam[1][k] * w[1] + lam[2][k] * w[2]) as f32;
+        }
+        p
+    };
+    let planes = [
+        comb(q),
+        comb([0.0, q[1], 0.0]),
+        comb([0.0, 0.0, q[2]]),
+        comb(key),
+    ];
+    if planes.iter().flatten().any(|x| !x.is_finite()) {
+        return;
+    }
+    emit(RasterTri {
+        v,
+        bbox: bbox.map(|b| b as i32),
+        origin,
+        planes,
+        bary: [t[0].bary, t[1].bary, t[2].bary],
+        source,
+    });
+}

@@ -1,0 +1,445 @@
+//! Eight lanes at a time: the value types the rasterizer and the shading kernels compute with.
+//!
+//! [`F8`] (eight f32), [`I8`] (eight i64, for the integer edge functions) and [`M8`] (a lane
+//! mask) are plain arrays with lane-wise operations written as simple loops. They are compiled
+//! twice: once inside a `#[target_feature(enable = "avx2,fma")]` function, where LLVM turns each
+//! loop into one 256-bit instruction, and once for the baseline target (the portable fallback).
+//! [`Isa::detect`] picks one at run time. Both builds perform the same IEEE operations in the
+//! same order (Rust never contracts `a * b + c` into an FMA), so the two paths give bit-identical
+//! images; the tests check this.
+//!
+//! `pow` is not a libm call (which would not vectorise) but `exp2(n log2 x)` with polynomials
+//! accurate to a few f32 ulps; its error bound is derived in `crate::tolerance::FAST_POW_REL`.
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+pub const LANES: usize = 8;
+
+/// Eight f32 lanes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct F8(pub [f32; LANES]);
+
+/// Eight lane masks: all ones (true) or zero (false).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct M8(pub [i32; LANES]);
+
+/// Eight i64 lanes (edge-function values).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(64))]
+pub struct I8(pub [i64; LANES]);
+
+macro_rules! lanewise {
+    ($t:ident, $tr:ident, $f:ident, $op:tt) => {
+        impl $tr for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn $f(self, o: $t) -> $t {
+                let mut r = self.0;
+                for i in 0..LANES {
+                    r[i] = self.0[i] $op o.0[i];
+                }
+                $t(r)
+            }
+        }
+    };
+}
+lanewise!(F8, Add, add, +);
+lanewise!(F8, Sub, sub, -);
+lanewise!(F8, Mul, mul, *);
+lanewise!(F8, Div, div, /);
+lanewise!(I8, Add, add, +);
+lanewise!(M8, BitAnd, bitand, &);
+lanewise!(M8, BitOr, bitor, |);
+
+impl Neg for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn neg(self) -> F8 {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = -*v;
+        }
+        F8(r)
+    }
+}
+
+impl Not for M8 {
+    type Output = M8;
+    #[inline(always)]
+    fn not(self) -> M8 {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = !*v;
+        }
+        M8(r)
+    }
+}
+
+#[inline(always)]
+fn mask(b: bool) -> i32 {
+    -(b as i32)
+}
+
+impl M8 {
+    pub const NONE: M8 = M8([0; LANES]);
+    pub const ALL: M8 = M8([-1; LANES]);
+
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().fold(0, |a, &b| a | b) != 0
+    }
+
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        self.0.iter().fold(-1, |a, &b| a & b) == -1
+    }
+
+    #[inline(always)]
+    pub fn lane(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+
+    /// The first `n` lanes set.
+    #[inline(always)]
+    pub fn first(n: usize) -> M8 {
+        let mut r = [0; LANES];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = mask(i < n);
+        }
+        M8(r)
+    }
+}
+
+impl I8 {
+    /// `base + i * step` in lane i.
+    #[inline(always)]
+    pub fn ramp(base: i64, step: i64) -> I8 {
+        let mut r = [0; LANES];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = base + i as i64 * step;
+        }
+        I8(r)
+    }
+
+    #[inline(always)]
+    pub fn splat(v: i64) -> I8 {
+        I8([v; LANES])
+    }
+
+    /// Lanes >= 0.
+    #[inline(always)]
+    pub fn non_negative(self) -> M8 {
+        // Computed on the high halves so that it vectorises to a 32-bit sign test.
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = !((self.0[i] >> 32) as i32) >> 31;
+        }
+        M8(r)
+    }
+}
+
+impl F8 {
+    pub const ZERO: F8 = F8([0.0; LANES]);
+    pub const ONE: F8 = F8([1.0; LANES]);
+
+    #[inline(always)]
+    pub fn splat(v: f32) -> F8 {
+        F8([v; LANES])
+    }
+
+    /// `base + i * step` in lane i (i = 0..8, computed exactly as `base + (i as f32) * step`).
+    #[inline(always)]
+    pub fn ramp(base: f32, step: f32) -> F8 {
+        let mut r = [0.0; LANES];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = base + i as f32 * step;
+        }
+        F8(r)
+    }
+
+    #[inline(always)]
+    pub fn sqrt(self) -> F8 {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = v.sqrt();
+        }
+        F8(r)
+    }
+
+    /// Lane-wise `if a < b { a } else { b }` (never NaN here: inputs are finite).
+    #[inline(always)]
+    pub fn min(self, o: F8) -> F8 {
+        let mut r = self.0;
+        for i in 0..LANES {
+            r[i] = if self.0[i] < o.0[i] {
+                self.0[i]
+            } else {
+                o.0[i]
+            };
+        }
+        F8(r)
+    }
+
+    #[inline(always)]
+    pub fn max(self, o: F8) -> F8 {
+        let mut r = self.0;
+        for i in 0..LANES {
+            r[i] = if self.0[i] > o.0[i] {
+                self.0[i]
+            } else {
+                o.0[i]
+            };
+        }
+        F8(r)
+    }
+
+    #[inline(always)]
+    pub fn gt(self, o: F8) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = mask(self.0[i] > o.0[i]);
+        }
+        M8(r)
+    }
+
+    #[inline(always)]
+    pub fn lt(self, o: F8) -> M8 {
+        o.gt(self)
+    }
+
+    /// Lane-wise `if m { self } else { other }`.
+    #[inline(always)]
+    pub fn select(m: M8, a: F8, b: F8) -> F8 {
+        let mut r = b.0;
+        for i in 0..LANES {
+            // Bit-blend so that LLVM emits a blend rather than branches.
+            let ab = a.0[i].to_bits();
+            let bb = b.0[i].to_bits();
+            let mm = m.0[i] as u32;
+            r[i] = f32::from_bits((ab & mm) | (bb & !mm));
+        }
+        F8(r)
+    }
+
+    /// `max(0, x)^n` with the base capped at 1, 0 for x <= 0 whatever n (SPEC section 4: no
+    /// 0^0 = 1 at the clamp), computed as exp2(n log2 x). Values below 2^-126 flush to 0.
+    #[inline(always)]
+    pub fn clamped_pow(self, n: f32) -> F8 {
+        let pos = self.gt(F8::ZERO);
+        let x = self.min(F8::ONE);
+        let x = F8::select(pos, x, F8::ONE);
+        let y = x.log2() * F8::splat(n);
+        F8::select(pos, y.exp2(), F8::ZERO)
+    }
+
+    /// log2 for x in (0, 1] (normal numbers; subnormals are treated as 2^-126, whose result
+    /// after exp2 is 0 anyway). m in [sqrt(1/2), sqrt(2)), t = (m - 1) / (m + 1),
+    /// ln m = 2 (t + t^3/3 + t^5/5 + t^7/7 + t^9/9): |t| <= 0.1716, truncation < 3e-10.
+    #[inline(always)]
+    pub fn log2(self) -> F8 {
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            let bits = self.0[i].to_bits().max(0x0080_0000);
+            let mut e = ((bits >> 23) & 0xff) as i32 - 127;
+            let mut mb = (bits & 0x007f_ffff) | 0x3f80_0000;
+            // m >= sqrt(2): halve it (exponent bits 127 -> 126) and bump e.
+            let big = (mb > 0x3fb5_04f3) as u32;
+            mb -= big << 23;
+            e += big as i32;
+            let m = f32::from_bits(mb);
+            let t = (m - 1.0) / (m + 1.0);
+            let t2 = t * t;
+            let p = 1.0 / 9.0;
+            let p = p * t2 + 1.0 / 7.0;
+            let p = p * t2 + 1.0 / 5.0;
+            let p = p * t2 + 1.0 / 3.0;
+            let p = p * t2 + 1.0;
+            let ln_m = 2.0 * t * p;
+            r[i] = e as f32 + ln_m * std::f32::consts::LOG2_E;
+        }
+        F8(r)
+    }
+
+    /// 2^y for y <= 0 (y < -126 gives 0): 2^k 2^f with k = round(y), f in [-1/2, 1/2],
+    /// 2^f = e^g, g = f ln 2, |g| <= 0.347, Taylor to g^7 (truncation < 5e-9).
+    #[inline(always)]
+    pub fn exp2(self) -> F8 {
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            let y = self.0[i].max(-127.0);
+            let k = (y - 0.5).floor() + 1.0; // round half up, k in [-127, 0]
+            let g = (y - k) * std::f32::consts::LN_2;
+            let p = 1.0 / 5040.0;
+            let p = p * g + 1.0 / 720.0;
+            let p = p * g + 1.0 / 120.0;
+            let p = p * g + 1.0 / 24.0;
+            let p = p * g + 1.0 / 6.0;
+            let p = p * g + 0.5;
+            let p = p * g + 1.0;
+            let p = p * g + 1.0;
+            let ki = k as i32;
+            let scale = f32::from_bits(((ki + 127).max(0) as u32) << 23);
+            r[i] = if ki < -126 { 0.0 } else { p * scale };
+        }
+        F8(r)
+    }
+
+    #[inline(always)]
+    pub fn lane(self, i: usize) -> f32 {
+        self.0[i]
+    }
+}
+
+/// Three F8: a vector per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct V8 {
+    pub x: F8,
+    pub y: F8,
+    pub z: F8,
+}
+
+impl V8 {
+    #[inline(always)]
+    pub fn splat(v: [f32; 3]) -> V8 {
+        V8 {
+            x: F8::splat(v[0]),
+            y: F8::splat(v[1]),
+            z: F8::splat(v[2]),
+        }
+    }
+    #[inline(always)]
+    pub fn dot(self, o: V8) -> F8 {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    pub fn scale(self, s: F8) -> V8 {
+        V8 {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+    #[inline(always)]
+    pub fn sub(self, o: V8) -> V8 {
+        V8 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+    #[inline(always)]
+    pub fn add(self, o: V8) -> V8 {
+        V8 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+    #[inline(always)]
+    pub fn neg(self) -> V8 {
+        V8 {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
+    }
+    #[inline(always)]
+    pub fn select(m: M8, a: V8, b: V8) -> V8 {
+        V8 {
+            x: F8::select(m, a.x, b.x),
+            y: F8::select(m, a.y, b.y),
+            z: F8::select(m, a.z, b.z),
+        }
+    }
+    /// (v / |v|, |v| > 0): zero-length lanes give the zero vector and a false mask.
+    #[inline(always)]
+    pub fn normalize(self) -> (V8, M8) {
+        let len = self.dot(self).sqrt();
+        let ok = len.gt(F8::ZERO);
+        let inv = F8::select(ok, F8::ONE / len, F8::ZERO);
+        (self.scale(inv), ok)
+    }
+}
+
+/// The instruction set the hot loops were compiled for, chosen at run time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// x86-64 AVX2 + FMA: 256-bit lanes.
+    Avx2,
+    /// The baseline target (SSE2 on x86-64): the same code, narrower instructions.
+    Portable,
+}
+
+impl Isa {
+    /// AVX2 + FMA when the CPU has them, else portable.
+    pub fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Portable
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx2 => "AVX2+FMA (8 lanes in one 256-bit register)",
+            Isa::Portable => "portable (8 lanes as baseline vector code)",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pow_matches_powf_within_its_bound() {
+        // FAST_POW_REL's derivation: relative error <= 16 u + n * |log2 x| * 8 u... checked here
+        // against f64 powf over a grid of bases and exponents.
+        let mut worst = 0.0f64;
+        for &n in &[0.0f32, 0.5, 1.0, 2.0, 7.3, 10.0, 50.0, 128.0, 1000.0] {
+            for k in 0..=2000 {
+                let x = k as f32 / 2000.0;
+                let got = F8::splat(x).clamped_pow(n).lane(0) as f64;
+                let want = if x > 0.0 {
+                    (x as f64).powf(n as f64)
+                } else {
+                    0.0
+                };
+                let bound = crate::tolerance::fast_pow_abs(want, n as f64);
+                let err = (got - want).abs();
+                worst = worst.max(err / bound.max(f64::MIN_POSITIVE));
+                assert!(
+                    err <= bound,
+                    "pow({x}, {n}): expected {want}, got {got}, difference {err:e}, bound {bound:e}"
+                );
+            }
+        }
+        assert!(worst > 0.0);
+    }
+
+    #[test]
+    fn edge_sign_test_is_exact_at_the_boundaries() {
+        let v = I8([
+            i64::MIN,
+            -(1 << 40),
+            -1,
+            0,
+            1,
+            1 << 40,
+            i64::MAX,
+            -(1 << 32),
+        ]);
+        let m = v.non_negative();
+        let want = [false, false, false, true, true, true, true, false];
+        for i in 0..LANES {
+            assert_eq!(m.lane(i), want[i], "lane {i}: {}", v.0[i]);
+        }
+    }
+}
