@@ -57,6 +57,28 @@ pub fn fast_pow_abs(want: f64, n: f64) -> f64 {
     want * fast_pow_rel(y, n) + 2f64.powi(-125)
 }
 
+/// How far (raster pixels) snapping to 8 subpixel bits can move an edge: each vertex moves by at
+/// most half a fixed-point step (2^-9 px) per axis, so by at most sqrt(2) 2^-9 = 2.8e-3 px, and
+/// a point of an edge between two moved vertices by at most the larger of the two. Units: px.
+pub const FAST_SNAP_PX: f64 = std::f64::consts::SQRT_2 / 512.0;
+
+/// Relative error of the fast path's f32 vertex transform, as a fraction of a vertex's raster
+/// magnitude (its distance in pixels from the image centre plus the image's half diagonal).
+///
+/// Derivation: the camera-relative position is exact to f32 rounding (one rounding, u); the
+/// rotation is a 3-term dot product (5 ops), the projection scale one multiply, near-plane
+/// clipping a lerp (4 ops) and the perspective division and viewport map 4 more: ~12 roundings,
+/// each relative to the magnitude of the quantity, which in raster terms is the vertex's raster
+/// magnitude. Doubled for margin: gamma(24, U32) = 1.4e-6.
+pub const FAST_VERTEX_RASTER_REL: f64 = gamma(24, U32);
+
+/// Samples closer than this to an edge (whose endpoints have raster magnitudes up to `mag_px`)
+/// may be covered differently by the fast path than by exact arithmetic: snapping plus the f32
+/// transform error of the endpoints. Units: px.
+pub fn fast_coverage_slack_px(mag_px: f64) -> f64 {
+    FAST_SNAP_PX + FAST_VERTEX_RASTER_REL * mag_px
+}
+
 /// Plane thickness of the fast path's own BSP (`fast::bsp`), relative to `Scene::extent()`.
 ///
 /// Derivation: a vertex's signed distance n.P - d is computed in f64 from world positions of

@@ -164,7 +164,7 @@ impl Shader {
 }
 
 /// Shades eight points: `p` camera-relative positions, `n` (unnormalised) normals, `face` the
-/// unit face normal used where `n` has zero length. Returns linear RGB (for `!RGB` all three
+/// unit face normals used where `n` has zero length. Returns linear RGB (for `!RGB` all three
 /// lanes-vectors are the one grey channel).
 #[inline(always)]
 pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool>(
@@ -172,10 +172,10 @@ pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool>(
     m: &MaterialF,
     p: V8,
     n: V8,
-    face: [f32; 3],
+    face: V8,
 ) -> [F8; 3] {
     let (n, n_ok) = n.normalize();
-    let mut n = V8::select(n_ok, n, V8::splat(face));
+    let mut n = V8::select(n_ok, n, face);
     let need_v = SPEC != 0 || sh.two_sided;
     let (v, v_ok) = if need_v {
         p.neg().normalize()

@@ -89,8 +89,17 @@ pub enum FastError {
 /// Renders `scene`: linear RGB with coverage as alpha (f32 results stored as f64), row 0 at the
 /// top, `scene.camera.width x height` pixels.
 pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
+    let mut img = Image::new(0, 0, [0.0; 4]);
+    render_into(scene, opts, &mut img)?;
+    Ok(img)
+}
+
+/// [`render`] into an existing image, reusing its memory when it has the scene's size (every
+/// pixel is overwritten). For animation loops and benchmarks: a fresh 1024 x 1024 RGBA f64 image
+/// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
+pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
     let p = plan(scene, opts);
-    render::render_with(scene, opts, &p, false)
+    render::render_with(scene, opts, &p, false, img)
 }
 
 /// For every pixel (row-major), how many triangles cover its sample: the rasterizer's coverage
@@ -101,6 +110,7 @@ pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, Fa
     let mut s = scene.clone();
     s.render.samples_per_pixel = 1;
     let p = plan(&s, opts);
-    let img = render::render_with(&s, opts, &p, true)?;
+    let mut img = Image::new(0, 0, [0.0; 4]);
+    render::render_with(&s, opts, &p, true, &mut img)?;
     Ok(img.pixels.iter().map(|p| p[3] as u32).collect())
 }

@@ -1,5 +1,17 @@
 //! The tile rasterizer: integer edge functions with the top-left rule, 8 x 8 block trivial
-//! accept / reject, 8 samples per step, early depth test, then the shading kernel.
+//! accept / reject, 8 samples per step, depth test before any shading, then shading in full
+//! 8-lane batches.
+//!
+//! A tile is drawn in two phases. *Visibility*: every binned triangle, in draw order, is
+//! rasterized into the tile's depth and triangle-id buffers (z-buffer: a sample takes the
+//! triangle if its depth key is strictly nearer, so ties keep the first drawn, `GL_LESS`;
+//! painter's order: the last drawn wins). Nothing is shaded yet. *Shading*: each run of eight
+//! pixels of a row is shaded once, for whichever triangles won its samples: the lanes of each
+//! triangle get that triangle's interpolated attributes, then one kernel call shades all eight.
+//! This is the early depth test taken to its end: no sample is shaded twice, and small triangles
+//! (a 13-pixel triangle covers ~2.5 lanes of a row) do not waste the lanes of the kernel. The
+//! image is the same as drawing and shading in order, because the colour of a sample depends
+//! only on the triangle that wins it.
 //!
 //! Coverage (SPEC section 3) is decided with exact integer arithmetic on snapped coordinates:
 //! for the edge a -> b of a positively oriented triangle, `E(p) = dx (p.y - a.y) - dy (p.x - a.x)`
@@ -58,13 +70,22 @@ pub struct Frame<'a> {
     pub tiles_x: usize,
 }
 
-/// One tile's working buffers (allocated once per tile row).
+/// One tile's working buffers (allocated once per worker).
 pub struct TileBuf {
     col: [Vec<f32>; 3],
     depth: Vec<f32>,
+    /// Winning triangle per sample: index into `tris`, or `NONE`.
+    id: Vec<u32>,
+    /// Coverage (1) or, when counting, the number of covering triangles.
     cov: Vec<f32>,
     acc: [Vec<f32>; 4],
+    /// The tile's triangles in draw order: (chunk, index in chunk).
+    tris: Vec<(u32, u32)>,
+    /// Per entry of `tris`: shading data, prepared on first use in the shading phase.
+    prepared: Vec<Option<Prepared>>,
 }
+
+const NONE: u32 = u32::MAX;
 
 impl TileBuf {
     pub fn new() -> TileBuf {
@@ -72,8 +93,11 @@ impl TileBuf {
         TileBuf {
             col: [v(), v(), v()],
             depth: v(),
+            id: vec![NONE; TILE * TILE],
             cov: v(),
             acc: [v(), v(), v(), v()],
+            tris: Vec::new(),
+            prepared: Vec::new(),
         }
     }
 }
@@ -86,10 +110,25 @@ impl Default for TileBuf {
 
 #[derive(Clone, Copy)]
 struct Edge {
-    /// E at the tile's first sample.
+    /// E at the tile's first sample (bias included).
     e0: i64,
     step_x: i64,
     step_y: i64,
+}
+
+/// A triangle's shading data for one tile and sample pass.
+#[derive(Clone, Copy)]
+struct Prepared {
+    /// Planes Q, U1, U2 at tile-local pixel (x, y): (c + a x + b y) as f32 + lane offset.
+    pc: [f64; 3],
+    pa: [f64; 3],
+    pb: [f64; 3],
+    lane: [F8; 3],
+    /// (A0, A1 - A0, A2 - A0) of colour, position and normal at the raster vertices.
+    attrs: [[[f32; 3]; 3]; 3],
+    face: [f32; 3],
+    material: u32,
+    mode: Shading,
 }
 
 /// Renders one row of tiles (`ty`) into `out` (the image rows of that tile row, full width).
@@ -110,19 +149,29 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
         let tile = ty * f.tiles_x + tx;
         let k = f.view.k as usize;
         let passes = k * k;
+        buf.tris.clear();
+        for (c, chunk) in f.chunks.iter().enumerate() {
+            let (a, b) = (
+                chunk.offsets[tile] as usize,
+                chunk.offsets[tile + 1] as usize,
+            );
+            buf.tris
+                .extend(chunk.items[a..b].iter().map(|&i| (c as u32, i)));
+        }
         for pass in 0..passes {
-            let (si, sj) = (pass % k, pass / k);
+            let s = [pass % k, pass / k];
             buf.depth.fill(f32::NEG_INFINITY);
             buf.cov.fill(0.0);
-            for chunk in f.chunks {
-                let (a, b) = (
-                    chunk.offsets[tile] as usize,
-                    chunk.offsets[tile + 1] as usize,
-                );
-                for &i in &chunk.items[a..b] {
-                    let t = &chunk.tris[i as usize];
-                    raster_tri::<S, R, A>(f, t, [x0, y0], [tw, th], [si, sj], buf);
-                }
+            buf.id.fill(NONE);
+            for j in 0..buf.tris.len() {
+                let (c, i) = buf.tris[j];
+                let t = &f.chunks[c as usize].tris[i as usize];
+                visibility(f, t, j as u32, [x0, y0], [tw, th], s, buf);
+            }
+            if !f.count {
+                buf.prepared.clear();
+                buf.prepared.resize(buf.tris.len(), None);
+                shading::<S, R, A>(f, [x0, y0], [tw, th], s, buf);
             }
             let bg = f.background;
             if passes == 1 {
@@ -177,11 +226,22 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
     }
 }
 
-/// Rasterizes one triangle into the tile at `org` of size `size`, for sample pass `s`.
+/// Tile-local pixel (0, 0)'s sample, relative to the triangle's plane origin (virtual px).
 #[inline(always)]
-fn raster_tri<const S: u8, const R: bool, const A: bool>(
+fn plane_origin(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> (f64, f64) {
+    let kf = f.view.k as f64;
+    (
+        (org[0] as f64 * kf + s[0] as f64 + 0.5) - t.origin[0] as f64,
+        (org[1] as f64 * kf + s[1] as f64 + 0.5) - t.origin[1] as f64,
+    )
+}
+
+/// Visibility phase for one triangle: coverage, depth test, id and depth writes.
+#[inline(always)]
+fn visibility(
     f: &Frame,
     t: &RasterTri,
+    id: u32,
     org: [usize; 2],
     size: [usize; 2],
     s: [usize; 2],
@@ -204,80 +264,40 @@ fn raster_tri<const S: u8, const R: bool, const A: bool>(
         step_x: 0,
         step_y: 0,
     }; 3];
-    for (e, edge) in edges.iter_mut().enumerate() {
+    let mut lane_e = [I8::splat(0); 3];
+    for e in 0..3 {
         let a = t.v[e];
         let b = t.v[(e + 1) % 3];
         let dx = b[0] as i64 - a[0] as i64;
         let dy = b[1] as i64 - a[1] as i64;
         let top_left = (dy == 0 && dx > 0) || dy < 0;
         let bias = if top_left { 0 } else { -1 };
-        *edge = Edge {
+        edges[e] = Edge {
             e0: dx * (sy0 - a[1] as i64) - dy * (sx0 - a[0] as i64) + bias,
             step_x: -dy * SUBPIXEL * k,
             step_y: dx * SUBPIXEL * k,
         };
+        let mut o = [0i64; LANES];
+        for i in 1..LANES {
+            o[i] = o[i - 1] + edges[e].step_x;
+        }
+        lane_e[e] = I8(o);
     }
-
-    let src = &f.sources[t.source as usize];
-    // Attributes at the three raster vertices from the source barycentrics.
-    let at = |vals: &[[f32; 3]; 3], j: usize| -> [f32; 3] {
-        let b = t.bary[j];
-        let mut r = [0.0; 3];
-        for (c, rc) in r.iter_mut().enumerate() {
-            *rc = b[0] * vals[0][c] + b[1] * vals[1][c] + b[2] * vals[2][c];
-        }
-        r
-    };
-    let delta = |a: [f32; 3], b: [f32; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let mode = src.shading;
-    let (p0, dp1, dp2, n0, dn1, dn2);
-    let (c0, dc1, dc2);
-    match mode {
-        Shading::Phong => {
-            let ps = [at(&src.p, 0), at(&src.p, 1), at(&src.p, 2)];
-            let ns = [at(&src.n, 0), at(&src.n, 1), at(&src.n, 2)];
-            p0 = ps[0];
-            dp1 = delta(ps[0], ps[1]);
-            dp2 = delta(ps[0], ps[2]);
-            n0 = ns[0];
-            dn1 = delta(ns[0], ns[1]);
-            dn2 = delta(ns[0], ns[2]);
-            c0 = [0.0; 3];
-            dc1 = [0.0; 3];
-            dc2 = [0.0; 3];
-        }
-        Shading::Gouraud => {
-            let cs = [at(&src.colour, 0), at(&src.colour, 1), at(&src.colour, 2)];
-            c0 = cs[0];
-            dc1 = delta(cs[0], cs[1]);
-            dc2 = delta(cs[0], cs[2]);
-            (p0, dp1, dp2, n0, dn1, dn2) =
-                ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
-        }
-        Shading::Flat => {
-            c0 = src.colour[0];
-            dc1 = [0.0; 3];
-            dc2 = [0.0; 3];
-            (p0, dp1, dp2, n0, dn1, dn2) =
-                ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
-        }
-    }
-    let material = &f.shader.materials[src.material as usize];
-
-    // Plane evaluation: value at tile-local pixel (x, y) = c + a (Xv - ox) + b (Yv - oy).
+    // Depth key plane: (c + a x + b y) as f32 + lane offset.
+    let (px0, py0) = plane_origin(f, t, org, s);
     let kf = k as f64;
-    let px0 = (org[0] as f64 * kf + s[0] as f64 + 0.5) - t.origin[0] as f64;
-    let py0 = (org[1] as f64 * kf + s[1] as f64 + 0.5) - t.origin[1] as f64;
-    let plane_at = |p: &[f32; 3], x: i64, y: i64| -> f32 {
-        (p[0] as f64 + p[1] as f64 * (px0 + x as f64 * kf) + p[2] as f64 * (py0 + y as f64 * kf))
-            as f32
-    };
-    let plane_step = |p: &[f32; 3]| (p[1] as f64 * kf) as f32;
+    let p = t.planes[3];
+    let kc = p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0;
+    let ka = p[1] as f64 * kf;
+    let kb = p[2] as f64 * kf;
+    let klane = F8::ramp(0.0, ka as f32);
+    let ids = U8::splat(id);
 
     let bx0 = (lx0 as usize / BLOCK) * BLOCK;
     let by0 = (ly0 as usize / BLOCK) * BLOCK;
+    let (ly0, ly1) = (ly0 as usize, ly1 as usize);
     let mut by = by0;
-    while by as i64 <= ly1 {
+    while by <= ly1 {
         let mut bx = bx0;
         while bx as i64 <= lx1 {
             // Edge values at the block's first sample, and their extremes over the block.
@@ -300,16 +320,18 @@ fn raster_tri<const S: u8, const R: bool, const A: bool>(
             }
             if !reject {
                 let valid_x = M8::first(size[0].saturating_sub(bx).min(LANES));
-                let rows = size[1].saturating_sub(by).min(BLOCK);
-                for r in 0..rows {
+                // Only the rows of the block inside the triangle's bounding box.
+                let r0 = ly0.saturating_sub(by);
+                let r1 = (ly1 - by).min(BLOCK - 1);
+                for r in r0..=r1 {
                     let y = by + r;
                     let cov = if full {
                         valid_x
                     } else {
                         let mut m = valid_x;
-                        for (e, edge) in edges.iter().enumerate() {
-                            let row = eb[e] + r as i64 * edge.step_y;
-                            m = m & I8::ramp(row, edge.step_x).non_negative();
+                        for e in 0..3 {
+                            let row = eb[e] + r as i64 * edges[e].step_y;
+                            m = m & (I8::splat(row) + lane_e[e]).non_negative();
                         }
                         m
                     };
@@ -317,72 +339,214 @@ fn raster_tri<const S: u8, const R: bool, const A: bool>(
                         continue;
                     }
                     let base = y * TILE + bx;
-                    let key = F8::ramp(
-                        plane_at(&t.planes[3], bx as i64, y as i64),
-                        plane_step(&t.planes[3]),
-                    );
+                    if f.count {
+                        let c = load(&buf.cov, base) + F8::ONE;
+                        store(&mut buf.cov, base, cov, c);
+                        continue;
+                    }
                     let pass = if f.depth_test {
-                        let zb = load(&buf.depth, base);
-                        cov & key.gt(zb)
+                        let key =
+                            F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
+                        let pass = cov & key.gt(load(&buf.depth, base));
+                        store(&mut buf.depth, base, pass, key);
+                        pass
                     } else {
                         cov
                     };
-                    if !pass.any() {
-                        continue;
-                    }
-                    let colour = match mode {
-                        Shading::Flat => [F8::splat(c0[0]), F8::splat(c0[1]), F8::splat(c0[2])],
-                        _ => {
-                            let pl = |i: usize| {
-                                F8::ramp(
-                                    plane_at(&t.planes[i], bx as i64, y as i64),
-                                    plane_step(&t.planes[i]),
-                                )
-                            };
-                            let q = pl(0);
-                            let inv_q = F8::ONE / q;
-                            let b1 = (pl(1) * inv_q).max(F8::ZERO).min(F8::ONE);
-                            let b2 = (pl(2) * inv_q).max(F8::ZERO).min(F8::ONE);
-                            let lerp = |a: [f32; 3], d1: [f32; 3], d2: [f32; 3]| V8 {
-                                x: F8::splat(a[0]) + b1 * F8::splat(d1[0]) + b2 * F8::splat(d2[0]),
-                                y: F8::splat(a[1]) + b1 * F8::splat(d1[1]) + b2 * F8::splat(d2[1]),
-                                z: F8::splat(a[2]) + b1 * F8::splat(d1[2]) + b2 * F8::splat(d2[2]),
-                            };
-                            if mode == Shading::Gouraud {
-                                let c = if R {
-                                    lerp(c0, dc1, dc2)
-                                } else {
-                                    let g = F8::splat(c0[0])
-                                        + b1 * F8::splat(dc1[0])
-                                        + b2 * F8::splat(dc2[0]);
-                                    V8 { x: g, y: g, z: g }
-                                };
-                                [c.x, c.y, c.z]
-                            } else {
-                                let p = lerp(p0, dp1, dp2);
-                                let n = lerp(n0, dn1, dn2);
-                                shade::<S, R, A>(f.shader, material, p, n, src.face)
-                            }
-                        }
-                    };
-                    for ch in 0..3 {
-                        store(&mut buf.col[ch], base, pass, colour[ch]);
-                    }
-                    if f.depth_test {
-                        store(&mut buf.depth, base, pass, key);
-                    }
-                    let c = if f.count {
-                        load(&buf.cov, base) + F8::ONE
-                    } else {
-                        F8::ONE
-                    };
-                    store(&mut buf.cov, base, pass, c);
+                    store_u(&mut buf.id, base, pass, ids);
+                    store(&mut buf.cov, base, pass, F8::ONE);
                 }
             }
             bx += BLOCK;
         }
         by += BLOCK;
     }
+}
+
+fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared {
+    let src = &f.sources[t.source as usize];
+    let (px0, py0) = plane_origin(f, t, org, s);
+    let kf = f.view.k as f64;
+    let mut pc = [0.0; 3];
+    let mut pa = [0.0; 3];
+    let mut pb = [0.0; 3];
+    let mut lane = [F8::ZERO; 3];
+    for i in 0..3 {
+        let p = t.planes[i];
+        pc[i] = p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0;
+        pa[i] = p[1] as f64 * kf;
+        pb[i] = p[2] as f64 * kf;
+        lane[i] = F8::ramp(0.0, pa[i] as f32);
+    }
+    let at = |vals: &[[f32; 3]; 3], j: usize| -> [f32; 3] {
+        let b = t.bary[j];
+        let mut r = [0.0; 3];
+        for (c, rc) in r.iter_mut().enumerate() {
+            *rc = b[0] * vals[0][c] + b[1] * vals[1][c] + b[2] * vals[2][c];
+        }
+        r
+    };
+    let tri = |vals: &[[f32; 3]; 3]| {
+        let a = [at(vals, 0), at(vals, 1), at(vals, 2)];
+        let d = |i: usize| [a[i][0] - a[0][0], a[i][1] - a[0][1], a[i][2] - a[0][2]];
+        [a[0], d(1), d(2)]
+    };
+    let z = [[0.0; 3]; 3];
+    let attrs = match src.shading {
+        Shading::Phong => [z, tri(&src.p), tri(&src.n)],
+        Shading::Gouraud => [tri(&src.colour), z, z],
+        Shading::Flat => [[src.colour[0], [0.0; 3], [0.0; 3]], z, z],
+    };
+    Prepared {
+        pc,
+        pa,
+        pb,
+        lane,
+        attrs,
+        face: src.face,
+        material: src.material,
+        mode: src.shading,
+    }
+}
+
+/// Shading phase: every run of eight pixels of a row, once.
+#[inline(always)]
+fn shading<const S: u8, const R: bool, const A: bool>(
+    f: &Frame,
+    org: [usize; 2],
+    size: [usize; 2],
+    s: [usize; 2],
+    buf: &mut TileBuf,
+) {
+    for y in 0..size[1] {
+        for bx in (0..size[0]).step_by(LANES) {
+            let base = y * TILE + bx;
+            let ids = load_u(&buf.id, base);
+            let mut left = ids.ne(NONE);
+            if !left.any() {
+                continue;
+            }
+            let mut colour = [F8::ZERO; 3];
+            let mut p = V8::splat([0.0; 3]);
+            let mut n = V8::splat([0.0; 3]);
+            let mut face = V8::splat([0.0; 3]);
+            let mut phong = M8::NONE;
+            let mut phong_mat = u32::MAX;
+            while left.any() {
+                let lane = (0..LANES).find(|&l| left.lane(l)).unwrap_or(0);
+                let id = ids.0[lane];
+                let m = ids.eq(id) & left;
+                left = left & !m;
+                let pr = match buf.prepared[id as usize] {
+                    Some(pr) => pr,
+                    None => {
+                        let (c, i) = buf.tris[id as usize];
+                        let pr = prepare(f, &f.chunks[c as usize].tris[i as usize], org, s);
+                        buf.prepared[id as usize] = Some(pr);
+                        pr
+                    }
+                };
+                let [ca, pa, na] = pr.attrs;
+                if pr.mode == Shading::Flat {
+                    for ch in 0..3 {
+                        colour[ch] = F8::select(m, F8::splat(ca[0][ch]), colour[ch]);
+                    }
+                    continue;
+                }
+                let plane = |i: usize| {
+                    F8::splat((pr.pc[i] + pr.pa[i] * bx as f64 + pr.pb[i] * y as f64) as f32)
+                        + pr.lane[i]
+                };
+                let inv_q = F8::ONE / plane(0);
+                let b1 = (plane(1) * inv_q).max(F8::ZERO).min(F8::ONE);
+                let b2 = (plane(2) * inv_q).max(F8::ZERO).min(F8::ONE);
+                let lerp1 = |a: [[f32; 3]; 3], c: usize| {
+                    F8::splat(a[0][c]) + b1 * F8::splat(a[1][c]) + b2 * F8::splat(a[2][c])
+                };
+                let lerp = |a: [[f32; 3]; 3]| V8 {
+                    x: lerp1(a, 0),
+                    y: lerp1(a, 1),
+                    z: lerp1(a, 2),
+                };
+                if pr.mode == Shading::Gouraud {
+                    let chans = if R { 3 } else { 1 };
+                    for (ch, c) in colour.iter_mut().enumerate().take(chans) {
+                        *c = F8::select(m, lerp1(ca, ch), *c);
+                    }
+                    if !R {
+                        colour[1] = colour[0];
+                        colour[2] = colour[0];
+                    }
+                    continue;
+                }
+                // Phong: lanes of one material are shaded together.
+                if phong.any() && pr.material != phong_mat {
+                    let mat = &f.shader.materials[phong_mat as usize];
+                    let c = shade::<S, R, A>(f.shader, mat, p, n, face);
+                    for ch in 0..3 {
+                        colour[ch] = F8::select(phong, c[ch], colour[ch]);
+                    }
+                    phong = M8::NONE;
+                }
+                phong_mat = pr.material;
+                p = V8::select(m, lerp(pa), p);
+                n = V8::select(m, lerp(na), n);
+                face = V8::select(m, V8::splat(pr.face), face);
+                phong = phong | m;
+            }
+            if phong.any() {
+                let mat = &f.shader.materials[phong_mat as usize];
+                let c = shade::<S, R, A>(f.shader, mat, p, n, face);
+                for ch in 0..3 {
+                    colour[ch] = F8::select(phong, c[ch], colour[ch]);
+                }
+            }
+            for (ch, c) in colour.iter().enumerate() {
+                buf.col[ch][base..base + LANES].copy_from_slice(&c.0);
+            }
+        }
+    }
+}
+
+/// Eight u32 lanes (triangle ids).
+#[derive(Clone, Copy)]
+struct U8([u32; LANES]);
+
+impl U8 {
+    #[inline(always)]
+    fn splat(v: u32) -> U8 {
+        U8([v; LANES])
+    }
+    #[inline(always)]
+    fn eq(self, v: u32) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = -((self.0[i] == v) as i32);
+        }
+        M8(r)
+    }
+    #[inline(always)]
+    fn ne(self, v: u32) -> M8 {
+        !self.eq(v)
+    }
+}
+
+#[inline(always)]
+fn load_u(v: &[u32], at: usize) -> U8 {
+    let mut r = [0; LANES];
+    r.copy_from_slice(&v[at..at + LANES]);
+    U8(r)
+}
+
+#[inline(always)]
+fn store_u(v: &mut [u32], at: usize, m: M8, x: U8) {
+    let old = load_u(v, at);
+    let mut r = old.0;
+    for i in 0..LANES {
+        let mm = m.0[i] as u32;
+        r[i] = (x.0[i] & mm) | (old.0[i] & !mm);
+    }
+    v[at..at + LANES].copy_from_slice(&r);
 }
 
 #[inline(always)]

@@ -19,6 +19,10 @@ use glam::DVec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
+thread_local! {
+    static TILE_BUF: std::cell::RefCell<TileBuf> = std::cell::RefCell::new(TileBuf::new());
+}
+
 /// Primitives per setup chunk.
 pub const CHUNK: usize = 4096;
 
@@ -158,7 +162,7 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
                 n.z.0[l] = bn[2];
             }
             let m: &MaterialF = &sh.materials[mat as usize];
-            let c: [F8; 3] = shade::<S, R, A>(sh, m, p, n, [0.0, 0.0, 1.0]);
+            let c: [F8; 3] = shade::<S, R, A>(sh, m, p, n, V8::splat([0.0, 0.0, 1.0]));
             for (l, &(slot, cs, _, _)) in batch.iter().enumerate() {
                 out[slot].colour[cs] = [c[0].0[l], c[1].0[l], c[2].0[l]];
             }
@@ -206,7 +210,8 @@ pub(crate) fn render_with(
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
-) -> Result<Image, FastError> {
+    img: &mut Image,
+) -> Result<(), FastError> {
     let eye = scene.camera.eye;
     let far = scene
         .triangles
@@ -224,15 +229,14 @@ pub(crate) fn render_with(
             distance: far,
         });
     }
-    let run = || render_inner(scene, opts, plan, count);
-    let img = match opts.threads {
+    match opts.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build()
             .map_err(|e| FastError::Threads(e.to_string()))?
-            .install(run),
-        None => run(),
-    };
+            .install(|| render_inner(scene, opts, plan, count, &mut *img)),
+        None => render_inner(scene, opts, plan, count, img),
+    }
     if let Some(i) = img
         .pixels
         .iter()
@@ -245,16 +249,17 @@ pub(crate) fn render_with(
             y: (i / w) as u32,
         });
     }
-    Ok(img)
+    Ok(())
 }
 
-fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool) -> Image {
+fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img: &mut Image) {
     let effects = &plan.effects;
     let shader = Shader::new(scene, effects, opts.force_general);
     let e = entry(plan.kernel, plan.isa);
     let view = View::new(&scene.camera, plan.k);
     let (tx, ty) = tiles(scene.camera.width, scene.camera.height);
 
+    let t0 = std::time::Instant::now();
     // 1. Source triangles.
     let n = scene.triangles.len();
     let mut sources = vec![
@@ -280,6 +285,7 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool) -> 
             (e.sources)(scene, &shader, &idx, out, ov, has_ov)
         });
 
+    let t1 = t0.elapsed();
     // 2. Setup and binning, in chunks of primitives in draw order.
     let eye = scene.camera.eye;
     let clip_vertex = |p: DVec3, bary: [f32; 3]| ClipVertex {
@@ -339,6 +345,7 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool) -> 
         }
     };
 
+    let t2 = t0.elapsed();
     // 3. Tiles.
     let bg = f3(scene.render.background);
     let frame = Frame {
@@ -352,7 +359,10 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool) -> 
         tiles_x: tx,
     };
     let w = scene.camera.width as usize;
-    let mut img = Image::new(scene.camera.width, scene.camera.height, [0.0; 4]);
+    let npx = scene.camera.width as usize * scene.camera.height as usize;
+    if img.width != scene.camera.width || img.height != scene.camera.height || img.pixels.len() != npx {
+        *img = Image::new(scene.camera.width, scene.camera.height, [0.0; 4]);
+    }
     let bar = if opts.progress {
         let b = ProgressBar::with_draw_target(Some(ty as u64), ProgressDrawTarget::stderr());
         b.set_style(
@@ -366,10 +376,11 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool) -> 
     img.pixels
         .par_chunks_mut(TILE * w)
         .enumerate()
-        .for_each_init(TileBuf::new, |buf, (row, out)| {
-            (e.tile_row)(&frame, row, out, buf);
+        .for_each(|(row, out)| {
+            // One set of tile buffers per worker thread, kept between frames.
+            TILE_BUF.with(|b| (e.tile_row)(&frame, row, out, &mut b.borrow_mut()));
             bar.inc(1);
         });
     bar.finish_and_clear();
-    img
+    if std::env::var("FAST_TIMING").is_ok() { eprintln!("prep {:?} setup {:?} tiles {:?} ntris {}", t1, t2 - t1, t0.elapsed() - t2, chunks.iter().map(|c| c.tris.len()).sum::<usize>()); }
 }
