@@ -29,6 +29,33 @@ pub const ILLUMINATION_REL: f64 = gamma(64, U64);
 
 // ---- reference renderer ---------------------------------------------------------------------
 
+/// Shewchuk's error bound for the floating-point filter of the orientation predicate
+/// (`ccwerrboundA`, "Adaptive Precision Floating-Point Arithmetic and Fast Robust Geometric
+/// Predicates", 1997): if |det| > (3 + 16 u) u (|left| + |right|), with det = left - right
+/// computed in f64 from the two products of coordinate differences, the sign of det is exact.
+/// Unitless (relative to the magnitude of the products). Not a tolerance on a result: below it
+/// the predicate switches to exact arithmetic, so coverage stays exact.
+pub const ORIENT2D_FILTER: f64 = (3.0 + 16.0 * U64) * U64;
+
+/// Error of the world position of a rendered sample's surface point, relative to the scene
+/// extent ([`crate::scene::Scene::extent`]), against the exact intersection of the sample's ray.
+///
+/// Derivation: the ray (raster -> NDC -> world, ~10 operations on coordinates bounded by the
+/// extent) and Moller-Trumbore (two cross products, three dot products, a division: ~30) and
+/// the barycentric weighted sum (~8) make ~48 roundings, each relative to the extent; an
+/// independent closed-form computation in a test carries as many again. gamma(128) covers both
+/// with margin: 1.4e-14. Units: world length / extent. Valid for rays meeting the plane at a
+/// non-grazing angle (the test scenes keep |cos| >= 0.1; the error grows as 1 / |cos|, which is
+/// applied by the caller).
+pub const RAY_HIT_REL: f64 = gamma(128, U64);
+
+/// Relative error of one shaded sample (linear radiance), beyond the position error above:
+/// [`ILLUMINATION_REL`]'s 64 operations plus interpolation of the normal or of the Gouraud
+/// colours (5 per component) and renormalisation (~10): gamma(96) = 1.1e-14. Units: relative to
+/// the value (linear [0, 1]). Callers multiply by (1 + n) for the specular exponent, as for
+/// [`ILLUMINATION_REL`].
+pub const SHADED_SAMPLE_REL: f64 = gamma(96, U64);
+
 // ---- BSP ------------------------------------------------------------------------------------
 
 // ---- fast path --------------------------------------------------------------------------------
@@ -91,6 +118,124 @@ pub const FAST_BSP_PLANE_EPS_REL: f64 = 1e-9;
 
 // ---- image comparison -------------------------------------------------------------------------
 
+/// Default `--fail` threshold, linear: half an 8-bit code of the linear encoding, plus storage.
+///
+/// Derivation: a linear PNG stores round(255 v), so a pixel read back from it is within 0.5/255 of
+/// the value that was encoded (exactly 0.5/255 at a rounding tie). An EXR stores f32(v), within
+/// U32 |v| <= U32 of v for v in [0, 1]. Decoding (code / 255) and the difference are two f64
+/// operations on values <= 1: gamma(4) covers them with room. So the same image written once as
+/// an 8-bit linear PNG and once as an EXR differs by at most 0.5/255 + U32 + gamma(4) per channel
+/// (1.9608e-3), and any difference beyond that changes at least one 8-bit code: it is visible in
+/// every 8-bit output. Below it, two renders are indistinguishable on an 8-bit display.
+pub const DIFF_FAIL_LINEAR_PNG: f64 = 0.5 / 255.0 + U32 + gamma(4, U64);
+
+/// `--fail` default when a side is an 8-bit sRGB PNG, linear: the largest half-code of the sRGB
+/// curve, plus storage.
+///
+/// Derivation: an sRGB PNG stores round(255 srgb(v)); reading it back gives srgb^-1(c / 255), and
+/// v lies in [srgb^-1((c - 0.5)/255), srgb^-1((c + 0.5)/255)). The curve is convex, so the widest
+/// half-interval is the top one: 1 - srgb^-1(254.5 / 255) = 4.454_750_3e-3 (computed by the test
+/// `compare::tests::srgb_half_code_is_the_widest`, rounded up here at the 7th digit). Add U32 for an EXR on
+/// the other side and gamma(8) for the powf and the difference. The price: in the darks an sRGB
+/// code is finer (0.5/255/12.92 = 1.5e-4 at code 0), and this single threshold is looser there.
+pub const DIFF_FAIL_SRGB_PNG: f64 = 4.454_751e-3 + U32 + gamma(8, U64);
+
+/// Coverage (alpha) tolerance, linear [0, 1]: alpha is never sRGB-encoded, so one 8-bit half
+/// code plus storage, as [`DIFF_FAIL_LINEAR_PNG`]. A pixel whose coverage differs by more is a
+/// coverage mismatch; a pixel with alpha above it counts as covered.
+pub const COVERAGE_TOL: f64 = DIFF_FAIL_LINEAR_PNG;
+
+/// Smallest variance (linear^2) the Z-test divides by.
+///
+/// Derivation: a deterministic pixel (variance 0, e.g. the background) must still be allowed the
+/// storage round-off of two f32 EXRs of a value <= 1, |difference| <= 2 U32. Flooring the
+/// variance at (2 U32)^2 puts that difference at |z| <= 1, far inside any Sidak-corrected critical
+/// value (|z| > 4 for images of more than 100 pixels at alpha = 0.01), while a real difference of
+/// one 8-bit code (3.9e-3) is still z = 3.3e4 and is rejected.
+pub const ZTEST_VARIANCE_FLOOR: f64 = (2.0 * U32) * (2.0 * U32);
+
+/// Fraction of the per-channel Z-tests that must accept for the image to pass: Mitsuba 3's render
+/// tests' rule (`count_nonzero(success) / 3 >= 0.9975 * pixel_count`). Not a round-off bound but
+/// a policy: with the Sidak-corrected level, an unbiased image rejects a fraction of about
+/// alpha / N of its tests (1.3e-5 for 768 tests), so 0.25 % leaves room for a few outliers (a
+/// firefly, a variance estimate that is itself noisy) while a bias of a few standard errors
+/// rejects several percent.
+pub const ZTEST_PASS_FRACTION: f64 = 0.9975;
+
+/// Agreement of this crate's FLIP (the nv-flip crate, C++ FLIP, f32) with the flip-evaluator
+/// PyPI package's reported mean on the provenance fixture `fixtures/diff/flip_pair.toml`, in FLIP
+/// units ([0, 1], so absolute = relative to 1).
+///
+/// Derivation: both run the same C++ FLIP in f32, but built by different compilers, which may
+/// contract multiply-adds differently: a per-pixel value comes out of ~100 f32 operations (colour
+/// transforms, spatial filters of ~50 taps, HyAB, feature terms), gamma(100, U32) = 6e-6. The
+/// package reports the mean as an f32, which if summed naively over the fixture's 768 pixels
+/// adds gamma(768, U32) relative, with the mean <= 1. Total gamma(868, U32) = 5.2e-5.
+/// Measured (2026-12-13): our f64 mean equals the f64 mean of the package's error map exactly,
+/// and differs from its f32 headline mean by 3.5e-8.
+pub const FLIP_FIXTURE_TOL: f64 = gamma(868, U32);
+
+/// Relative error of a metric (mean, RMS, PSNR) computed from a few
+/// exactly representable values.
+///
+/// Derivation: the hand-made test images use dyadic values (k / 16, 1 / 2...), so every
+/// difference, square and sum of a few dozen of them is exact in f64; what remains is one
+/// division by the pixel count, one sqrt or log10 (libm: < 1 ulp, counted as 2 roundings) and one
+/// scaling: 5 roundings, gamma(5) = 5.6e-16 relative.
+pub const METRIC_REL: f64 = gamma(5, U64);
+
 // ---- grading ----------------------------------------------------------------------------------
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------
+
+// ---- hand calculations (tutorial-style numeric answers) -----------------------------------------
+
+/// Half a unit in the third decimal: the rounding of a value written to three decimals (linear).
+pub const THREE_DECIMALS: f64 = 5e-4;
+
+/// How far a hand-computed `scale * x^n` may be from the exact value when the base x was rounded
+/// to three decimals before the power and the result rounded to three decimals after it.
+///
+/// Derivation: first-order propagation, d(x^n)/dx = n x^(n-1), so rounding x by at most
+/// [`THREE_DECIMALS`] moves `scale * x^n` by at most `scale * n * x^(n-1) * THREE_DECIMALS`
+/// (x^(n-1) evaluated at x + THREE_DECIMALS to cover the second-order term for x < 1); rounding the
+/// result adds another [`THREE_DECIMALS`].
+pub fn three_decimal_power_bound(scale: f64, x: f64, n: f64) -> f64 {
+    let x_hi = (x.abs() + THREE_DECIMALS).min(1.0);
+    let slope = if n >= 1.0 {
+        n * x_hi.powf(n - 1.0)
+    } else {
+        n / x.abs().max(THREE_DECIMALS).powf(1.0 - n)
+    };
+    scale * slope * THREE_DECIMALS + THREE_DECIMALS
+}
+
+/// Rigid motions (rotation + translation) of a whole configuration change the illumination only by
+/// round-off, relative to the value plus the scale of the terms (linear).
+///
+/// Derivation: rotating a vector costs 9 mul + 6 add per component (a few ulps of the vector's
+/// length, relative), translating costs one add per component but loses up to |t| / |P - light|
+/// relative precision in the difference vectors (catastrophic cancellation). The property tests keep
+/// |t| <= 100 and distances >= 0.1, a factor 1e3 on ~64 ops of [`ILLUMINATION_REL`], then (1 + n)
+/// for the exponent: bound = ILLUMINATION_REL * 1e3 * (1 + n) * scale.
+pub const RIGID_MOTION_REL: f64 = ILLUMINATION_REL * 1e3;
+
+/// How far a dot product of two unit vectors moves when a student rounds both vectors' components
+/// to three decimals (linear, unitless).
+///
+/// Derivation: |d(a.b)| <= sum_i |da_i| |b_i| + |a_i| |db_i| <= THREE_DECIMALS (|a|_1 + |b|_1), and
+/// |v|_1 <= sqrt(3) for a unit vector: 2 sqrt(3) * 5e-4 = 1.73e-3.
+pub const HAND_DOT: f64 = 2.0 * 1.732_050_807_568_877_2 * THREE_DECIMALS;
+
+/// Roundings a hand calculation applies along one term's chain (the dot product, the power, the
+/// product with the coefficients, the printed result), each worth [`THREE_DECIMALS`].
+pub const HAND_ROUNDINGS: f64 = 3.0;
+
+/// Absolute error of one f64 illumination term, in units of the term's scale att Ii K (linear).
+///
+/// Near a degenerate spot a term's *relative* error is unbounded (N.L = 1e-12 computed from
+/// vectors of length 1 carries an absolute round-off of ~1e-16, i.e. 1e-4 relative), so the stable
+/// statement is absolute: every dot product of unit vectors is within ILLUMINATION_REL of the exact
+/// one, and x^n moves by at most n x^(n-1) dx <= n dx. Bound per term:
+/// `ILLUMINATION_REL * (1 + n) * att * Ii * K`.
+pub const ILLUMINATION_TERM_ABS: f64 = ILLUMINATION_REL;

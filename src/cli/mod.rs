@@ -2,7 +2,10 @@
 //! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
 
 mod args;
+mod diff;
 mod eval;
+mod grade;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -22,11 +25,18 @@ struct Cli {
 enum Command {
     /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
     Eval(eval::Args),
+    /// Grade student work: numeric answers, images, BSP orders, whole classes.
+    Grade(grade::Args),
+    /// Compare two images (EXR/PNG): error statistics, FLIP, edge tolerance, Z-test; idiff-style gates.
+    Diff(diff::Args),
+    /// Render a scene to an EXR (linear f32, alpha = coverage) or PNG image.
+    Render(render::Args),
 }
 
 /// The verdict of a command that ran to the end.
 pub(crate) enum Outcome {
     Pass,
+    // Constructed by the comparing and grading commands (diff, grade), not by eval or render.
     Fail,
 }
 
@@ -34,6 +44,9 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
+        Command::Grade(a) => grade::run(a),
+        Command::Diff(a) => diff::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
