@@ -31,7 +31,10 @@ fn grid(nx: usize, ny: usize, x0: f64, y0: f64, x1: f64, y1: f64, jitter: f64) -
         for (i, p) in row.iter_mut().enumerate() {
             let inner = i > 0 && i < nx && j > 0 && j < ny;
             let (jx, jy) = if inner {
-                ((rng.next() - 0.5) * jitter * dx, (rng.next() - 0.5) * jitter * dy)
+                (
+                    (rng.next() - 0.5) * jitter * dx,
+                    (rng.next() - 0.5) * jitter * dy,
+                )
             } else {
                 (0.0, 0.0)
             };
@@ -68,7 +71,10 @@ fn a_jittered_grid_beyond_the_image_covers_every_sample_exactly_once() {
         assert_eq!(n, 1, "pixel ({}, {}) covered {n} times", i % 160, i / 160);
     }
     let checked = check_coverage(&s, &c, 1).unwrap();
-    assert!(checked > 160 * 120 / 2, "only {checked} samples away from edges");
+    assert!(
+        checked > 160 * 120 / 2,
+        "only {checked} samples away from edges"
+    );
 }
 
 #[test]
@@ -80,7 +86,11 @@ fn a_grid_with_vertices_exactly_on_samples_covers_each_sample_once() {
         grid(21, 21, -10.5, -10.5, 73.5, 73.5, 0.0),
     );
     let c = counts(&s);
-    assert!(c.iter().all(|&n| n == 1), "{:?}", c.iter().filter(|&&n| n != 1).count());
+    assert!(
+        c.iter().all(|&n| n == 1),
+        "{:?}",
+        c.iter().filter(|&&n| n != 1).count()
+    );
 }
 
 #[test]
@@ -129,7 +139,10 @@ fn a_fan_of_10000_triangles_around_one_vertex_has_no_holes_or_double_coverage() 
             let sd = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
             let (inside_rim, d) = inside(&rim, sd);
             if d > slack {
-                assert_eq!(k, inside_rim as u32, "pixel ({x}, {y}): {k} vs exact {inside_rim}");
+                assert_eq!(
+                    k, inside_rim as u32,
+                    "pixel ({x}, {y}): {k} vs exact {inside_rim}"
+                );
                 inside_checked += inside_rim as usize;
             }
         }
@@ -146,8 +159,14 @@ fn huge_triangles_neither_overflow_nor_lose_coverage() {
     let s = flat_scene(
         &raster_camera(96, 64),
         vec![
-            tri([rp(-e, -e), rp(e, -e * 0.999), rp(-e * 1.001, e)], Shading::Flat),
-            tri([rp(e, -e * 0.999), rp(e, e), rp(-e * 1.001, e)], Shading::Flat),
+            tri(
+                [rp(-e, -e), rp(e, -e * 0.999), rp(-e * 1.001, e)],
+                Shading::Flat,
+            ),
+            tri(
+                [rp(e, -e * 0.999), rp(e, e), rp(-e * 1.001, e)],
+                Shading::Flat,
+            ),
         ],
     );
     let c = counts(&s);
@@ -203,7 +222,12 @@ fn slivers_tile_a_rectangle_exactly_once() {
     let o = DVec2::new(0.0, 0.0);
     let t: Vec<Triangle> = pts
         .windows(2)
-        .map(|p| tri([rp(o.x, o.y), rp(p[0].x, p[0].y), rp(p[1].x, p[1].y)], Shading::Flat))
+        .map(|p| {
+            tri(
+                [rp(o.x, o.y), rp(p[0].x, p[0].y), rp(p[1].x, p[1].y)],
+                Shading::Flat,
+            )
+        })
         .collect();
     let s = flat_scene(&raster_camera(60, 40), t);
     let c = counts(&s);

@@ -6,6 +6,7 @@ mod diff;
 mod eval;
 mod grade;
 mod render;
+mod render_fast;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -87,9 +87,6 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     if a.output.is_dir() {
         bail!("{}: cannot write: it is a directory", a.output.display());
     }
-    if a.renderer == RendererArg::Fast {
-        bail!("--renderer fast: the fast renderer is not available in this build yet");
-    }
     if let Some(n) = a.spp
         && grid_side(n).is_none()
     {
@@ -110,6 +107,20 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
         deviations: Default::default(),
         progress: std::io::stderr().is_terminal() && !a.json,
     };
+    if a.renderer == RendererArg::Fast {
+        let request = super::render_fast::Request {
+            scene_path: &a.scene,
+            output: &a.output,
+            format,
+            shading: opts.shading,
+            visibility: opts.visibility,
+            spp: opts.spp,
+            explain: a.explain,
+            json: a.json,
+            progress: opts.progress,
+        };
+        return super::render_fast::run(&scene, request);
+    }
     if render::effective_visibility(&scene, &opts) == Visibility::Bsp {
         bail!(
             "{}: BSP visibility is not available in this build yet; render with --visibility zbuffer \

@@ -19,9 +19,10 @@
 //!   fallback, which give the same bits.
 //!
 //! Choices where SPEC is silent (documented in the README material too):
-//! - A vertex normal of zero length (no normal could be had) is replaced by the face normal, for
-//!   Gouraud and Phong alike; an interpolated Phong normal of zero length uses the face normal
-//!   (SPEC section 5).
+//! - A vertex normal of zero length (no normal could be had) is replaced by the face normal where
+//!   one vertex normal is evaluated (Gouraud, provoking vertex); Phong interpolates the vertex
+//!   normals as they are and uses the face normal where the interpolated one has zero length
+//!   (SPEC section 5). The reference makes the same choices.
 //! - Perspective-correct barycentrics are clamped to [0, 1] per sample, so samples covered by the
 //!   snapped triangle but just outside the exact one do not extrapolate attributes.
 //! - Multi-sampling: a pixel's colour is the mean over its k x k samples of the shaded colour
@@ -55,6 +56,8 @@ pub struct FastOptions {
     pub shading: Option<Shading>,
     /// Override `[render] visibility`.
     pub visibility: Option<Visibility>,
+    /// Override `[render] samples_per_pixel` (a square number k*k; anything else is an error).
+    pub spp: Option<u32>,
     /// Run the all-effects kernel instead of the one specialised to the scene (for tests and
     /// benchmarks: the two must give the same image).
     pub force_general: bool,
@@ -77,6 +80,8 @@ pub enum FastError {
         render::MAX_RELATIVE_COORD
     )]
     OutOfRange { file: PathBuf, distance: f64 },
+    #[error("--spp {0}: must be a square number k*k from 1 to 256")]
+    Spp(u32),
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
     #[error(

@@ -44,7 +44,8 @@ pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
         let s = opts.shading.unwrap_or(t.shading);
         shading_counts[s as usize] += 1;
     }
-    let k = (scene.render.samples_per_pixel as f64).sqrt().round() as u32;
+    let spp = opts.spp.unwrap_or(scene.render.samples_per_pixel);
+    let k = (spp as f64).sqrt().round() as u32;
     let c = &scene.camera;
     Plan {
         effects,

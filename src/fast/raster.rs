@@ -345,8 +345,7 @@ fn visibility(
                         continue;
                     }
                     let pass = if f.depth_test {
-                        let key =
-                            F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
+                        let key = F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
                         let pass = cov & key.gt(load(&buf.depth, base));
                         store(&mut buf.depth, base, pass, key);
                         pass

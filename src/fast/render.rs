@@ -128,7 +128,8 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
         // |P| 1e5 gives 1e-11 absolute), narrowed once.
         let face = t.face_normal().map_or([0.0; 3], f3);
         let p = t.p.map(|v| f3(v - eye));
-        let n = t.n.map(|v| if v == DVec3::ZERO { face } else { f3(v) });
+        // Raw vertex normals (zero where none could be had): Phong interpolates them as they are.
+        let n = t.n.map(f3);
         *o = SourceTri {
             p,
             n,
@@ -194,6 +195,8 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
             }
         };
         for &(cs, p, n) in &requests[..count] {
+            // One vertex normal evaluated alone: the face normal where it has zero length.
+            let n = if n == [0.0; 3] { s.face } else { n };
             if s.material != batch_mat || batch.len() == LANES {
                 flush(&mut batch, batch_mat, out);
                 batch_mat = s.material;
@@ -212,6 +215,10 @@ pub(crate) fn render_with(
     count: bool,
     img: &mut Image,
 ) -> Result<(), FastError> {
+    let spp = opts.spp.unwrap_or(scene.render.samples_per_pixel);
+    if spp == 0 || spp > crate::scene::MAX_SAMPLES_PER_PIXEL || plan.k * plan.k != spp {
+        return Err(FastError::Spp(spp));
+    }
     let eye = scene.camera.eye;
     let far = scene
         .triangles
@@ -360,7 +367,10 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
     };
     let w = scene.camera.width as usize;
     let npx = scene.camera.width as usize * scene.camera.height as usize;
-    if img.width != scene.camera.width || img.height != scene.camera.height || img.pixels.len() != npx {
+    if img.width != scene.camera.width
+        || img.height != scene.camera.height
+        || img.pixels.len() != npx
+    {
         *img = Image::new(scene.camera.width, scene.camera.height, [0.0; 4]);
     }
     let bar = if opts.progress {
@@ -382,5 +392,13 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
             bar.inc(1);
         });
     bar.finish_and_clear();
-    if std::env::var("FAST_TIMING").is_ok() { eprintln!("prep {:?} setup {:?} tiles {:?} ntris {}", t1, t2 - t1, t0.elapsed() - t2, chunks.iter().map(|c| c.tris.len()).sum::<usize>()); }
+    if std::env::var("FAST_TIMING").is_ok() {
+        eprintln!(
+            "prep {:?} setup {:?} tiles {:?} ntris {}",
+            t1,
+            t2 - t1,
+            t0.elapsed() - t2,
+            chunks.iter().map(|c| c.tris.len()).sum::<usize>()
+        );
+    }
 }

@@ -49,18 +49,43 @@ pub fn with_triangles(mut s: Scene, tris: Vec<Triangle>) -> Scene {
 pub fn icosphere(subdiv: u32, c: DVec3, r: f64, shading: Shading) -> Vec<Triangle> {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut v: Vec<DVec3> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|a| DVec3::from_array(*a).normalize())
     .collect();
     let mut f: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..subdiv {
         let mut mid = std::collections::HashMap::new();
@@ -105,11 +130,14 @@ pub fn sphere_scene(subdiv: u32, size: u32, shading: Shading) -> Scene {
              width = {size}\nheight = {size}\nnear = 0.1\nfar = 100"
         ),
         "ka = 0.3\nkd = 0.7\nks = 0.5\nn = 32\nalbedo = [1, 0.5, 0.25]",
-        &format!("shading = \"{}\"", match shading {
-            Shading::Flat => "flat",
-            Shading::Gouraud => "gouraud",
-            Shading::Phong => "phong",
-        }),
+        &format!(
+            "shading = \"{}\"",
+            match shading {
+                Shading::Flat => "flat",
+                Shading::Gouraud => "gouraud",
+                Shading::Phong => "phong",
+            }
+        ),
     );
     with_triangles(s, icosphere(subdiv, DVec3::ZERO, 1.0, shading))
 }
@@ -148,7 +176,19 @@ impl ExactCam {
             }
             Projection::Orthographic { height } => (false, 2.0 / (height * aspect), 2.0 / height),
         };
-        ExactCam { eye: c.eye, r, u, b: -f, persp, sx, sy, near: c.near, far: c.far, w: c.width as f64, h: c.height as f64 }
+        ExactCam {
+            eye: c.eye,
+            r,
+            u,
+            b: -f,
+            persp,
+            sx,
+            sy,
+            near: c.near,
+            far: c.far,
+            w: c.width as f64,
+            h: c.height as f64,
+        }
     }
 
     /// View-space position (x right, y up, -z forward).
@@ -159,7 +199,10 @@ impl ExactCam {
 
     fn raster(&self, v: DVec3) -> DVec2 {
         let w = if self.persp { -v.z } else { 1.0 };
-        DVec2::new((self.sx * v.x / w + 1.0) / 2.0 * self.w, (1.0 - self.sy * v.y / w) / 2.0 * self.h)
+        DVec2::new(
+            (self.sx * v.x / w + 1.0) / 2.0 * self.w,
+            (1.0 - self.sy * v.y / w) / 2.0 * self.h,
+        )
     }
 
     /// The triangle clipped to near <= depth <= far, projected: a convex raster polygon.
@@ -192,7 +235,11 @@ impl ExactCam {
 
 fn seg_dist(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     let d = b - a;
-    let t = if d.length_squared() > 0.0 { ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if d.length_squared() > 0.0 {
+        ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + d * t - p).length()
 }
 
@@ -221,7 +268,11 @@ pub fn inside(poly: &[DVec2], s: DVec2) -> (bool, f64) {
 /// (1 for a tiling: no double coverage anywhere, even at edges).
 pub fn check_coverage(scene: &Scene, counts: &[u32], at_most: u32) -> Result<usize, String> {
     let cam = ExactCam::new(&scene.camera);
-    let polys: Vec<Vec<DVec2>> = scene.triangles.iter().map(|t| cam.raster_polygon(&t.p)).collect();
+    let polys: Vec<Vec<DVec2>> = scene
+        .triangles
+        .iter()
+        .map(|t| cam.raster_polygon(&t.p))
+        .collect();
     let slack: Vec<f64> = polys
         .iter()
         .map(|p| {
@@ -235,7 +286,9 @@ pub fn check_coverage(scene: &Scene, counts: &[u32], at_most: u32) -> Result<usi
         for x in 0..w {
             let c = counts[y * w + x];
             if c > at_most {
-                return Err(format!("pixel ({x}, {y}) covered {c} times, at most {at_most} allowed"));
+                return Err(format!(
+                    "pixel ({x}, {y}) covered {c} times, at most {at_most} allowed"
+                ));
             }
             let s = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
             let mut want = 0;
@@ -253,7 +306,9 @@ pub fn check_coverage(scene: &Scene, counts: &[u32], at_most: u32) -> Result<usi
             }
             checked += 1;
             if c != want {
-                return Err(format!("pixel ({x}, {y}): covered {c} times, exact coverage {want}"));
+                return Err(format!(
+                    "pixel ({x}, {y}): covered {c} times, exact coverage {want}"
+                ));
             }
         }
     }
