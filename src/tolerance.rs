@@ -106,6 +106,78 @@ pub fn fast_coverage_slack_px(mag_px: f64) -> f64 {
     FAST_SNAP_PX + FAST_VERTEX_RASTER_REL * mag_px
 }
 
+/// Absolute error of one f32 evaluation of the illumination model by the fast kernels, per unit
+/// of `Ii Kd` (diffuse), for light/eye conditioning `kappa`.
+///
+/// Derivation: camera-relative positions are rounded once (u of |P - eye|); d = light - P then
+/// carries an absolute error u (|light - eye| + |P - eye|), i.e. a relative error u kappa with
+/// kappa = (|light - eye| + |P - eye|) / |light - P| (1 for directional lights). Each
+/// normalisation (3 mul, 2 add, sqrt, div, 3 mul: 10 roundings) adds 10u to a direction; a dot
+/// product of two unit vectors 5 more, and the products and sums of the terms ~10: a dot such as
+/// N.L is within (10 + 10 + 5 + 10) u (kappa + 1) = 35u (kappa + 1) of the exact one.
+pub fn fast_dot_abs(kappa: f64) -> f64 {
+    35.0 * U32 * (kappa + 1.0)
+}
+
+/// Absolute error bound (linear) of one fast evaluation I = Ka Ia + sum_i att Ii (Kd max(0, N.L)
+/// + Ks spec), given the sums over lights of att Ii Kd (`kd_ii`) and att Ii Ks (`ks_ii`) for the
+/// channel, the exponent n and the conditioning kappa.
+///
+/// Derivation: the diffuse term inherits the dot error, [`fast_dot_abs`]. The specular base
+/// R.V = 2 (N.L)(N.V) - L.V has twice that error (N.L enters twice); x^n turns an absolute base
+/// error e into n x^(n-1) e <= n e: the growth of x^n error with n, hence the (1 + n) factor
+/// (1 for the base itself). The pow itself adds at most [`fast_pow_rel`] at |y| <= 1/ln 2 (where
+/// 2^y |y| peaks) times the value (<= 1). The ambient product and the final sums add 8u per unit
+/// of the result (<= 1 + kd_ii + ks_ii). The reference's own error, ILLUMINATION_REL (1e-14), is
+/// added so that the bound is against the oracle, not the exact value.
+pub fn fast_eval_abs(kd_ii: f64, ks_ii: f64, n: f64, kappa: f64) -> f64 {
+    let d = fast_dot_abs(kappa);
+    let pow = fast_pow_rel(1.0 / std::f64::consts::LN_2, n);
+    kd_ii * d
+        + ks_ii * (2.0 * (1.0 + n) * d + pow)
+        + 8.0 * U32 * (1.0 + kd_ii + ks_ii)
+        + ILLUMINATION_REL * (1.0 + n) * (1.0 + kd_ii + ks_ii)
+}
+
+/// Absolute error of the fast path's perspective-correct barycentrics at a sample, for a
+/// triangle whose smallest raster altitude is `h_min_px` and whose vertices have raster
+/// magnitude at most `mag_px`.
+///
+/// Derivation: the interpolation planes are exact functions of the f32 vertex raster positions,
+/// which are off by at most FAST_VERTEX_RASTER_REL mag_px (see there); a barycentric's gradient
+/// is 1 / altitude, so moving a vertex by delta changes it by at most delta / h_min. Evaluating
+/// the planes (f64 base narrowed once, one f32 add) and U / Q (one division, one multiply)
+/// rounds 4 more times: 8u with margin.
+pub fn fast_bary_abs(mag_px: f64, h_min_px: f64) -> f64 {
+    FAST_VERTEX_RASTER_REL * mag_px / h_min_px + 8.0 * U32
+}
+
+/// Fast-vs-reference bound for a Gouraud sample: the vertex evaluations' error plus the
+/// barycentric error times the largest colour difference across the triangle (two barycentrics
+/// move, each weighting a difference of at most `colour_range`).
+pub fn fast_gouraud_abs(eval_abs: f64, bary_abs: f64, colour_range: f64) -> f64 {
+    eval_abs + 2.0 * bary_abs * colour_range + 4.0 * U32
+}
+
+/// Fast-vs-reference bound for a Phong sample: one evaluation's error plus the effect of the
+/// barycentric error on the interpolated normal and position. Interpolated normals of a
+/// triangle whose unit vertex normals differ by at most 2 move by 2 (2 bary_abs) and, after
+/// renormalising a vector of length >= `n_min`, their direction by 4 bary_abs / n_min; the
+/// position moves by 2 bary_abs of the triangle's size, a direction error of at most
+/// 2 bary_abs kappa in L and V. A dot product inherits the sum, the specular base twice, and
+/// x^n multiplies by n: (kd_ii + 2 (1 + n) ks_ii) (4 / n_min + 2 kappa) 2 bary_abs.
+pub fn fast_phong_abs(
+    eval_abs: f64,
+    bary_abs: f64,
+    kd_ii: f64,
+    ks_ii: f64,
+    n: f64,
+    n_min: f64,
+    kappa: f64,
+) -> f64 {
+    eval_abs + (kd_ii + 2.0 * (1.0 + n) * ks_ii) * (4.0 / n_min + 2.0 * kappa) * 2.0 * bary_abs
+}
+
 /// Plane thickness of the fast path's own BSP (`fast::bsp`), relative to `Scene::extent()`.
 ///
 /// Derivation: a vertex's signed distance n.P - d is computed in f64 from world positions of
