@@ -266,7 +266,6 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
     let view = View::new(&scene.camera, plan.k);
     let (tx, ty) = tiles(scene.camera.width, scene.camera.height);
 
-    let t0 = std::time::Instant::now();
     // 1. Source triangles.
     let n = scene.triangles.len();
     let mut sources = vec![
@@ -292,7 +291,6 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
             (e.sources)(scene, &shader, &idx, out, ov, has_ov)
         });
 
-    let t1 = t0.elapsed();
     // 2. Setup and binning, in chunks of primitives in draw order.
     let eye = scene.camera.eye;
     let clip_vertex = |p: DVec3, bary: [f32; 3]| ClipVertex {
@@ -352,7 +350,6 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
         }
     };
 
-    let t2 = t0.elapsed();
     // 3. Tiles.
     let bg = f3(scene.render.background);
     let frame = Frame {
@@ -392,13 +389,4 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
             bar.inc(1);
         });
     bar.finish_and_clear();
-    if std::env::var("FAST_TIMING").is_ok() {
-        eprintln!(
-            "prep {:?} setup {:?} tiles {:?} ntris {}",
-            t1,
-            t2 - t1,
-            t0.elapsed() - t2,
-            chunks.iter().map(|c| c.tris.len()).sum::<usize>()
-        );
-    }
 }

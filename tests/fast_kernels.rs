@@ -1,0 +1,313 @@
+//! Exact tier for the fast path's own variants: each effect specialisation gives the general
+//! (all-effects) kernel's image bit for bit; the AVX2 and portable builds give the same bits; any
+//! thread count gives the same bits. Plus: the plan says what was skipped and why, and bad input
+//! is an error, not a panic or a NaN.
+
+mod fast_support;
+
+use fast_support::*;
+use glam::DVec3;
+use phong_oracle::fast::{self, FastError, FastOptions, Isa};
+use phong_oracle::image_io::Image;
+use phong_oracle::scene::{Scene, Shading};
+
+/// Bit-for-bit equality, naming the first difference.
+fn same_bits(a: &Image, b: &Image) -> Result<(), String> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(format!(
+            "sizes {}x{} vs {}x{}",
+            a.width, a.height, b.width, b.height
+        ));
+    }
+    for (i, (p, q)) in a.pixels.iter().zip(&b.pixels).enumerate() {
+        for c in 0..4 {
+            if p[c].to_bits() != q[c].to_bits() {
+                return Err(format!(
+                    "pixel ({}, {}) channel {c}: expected {}, actual {}, difference {:e}, bound 0 (bit-identical)",
+                    i % a.width as usize,
+                    i / a.width as usize,
+                    p[c],
+                    q[c],
+                    (p[c] - q[c]).abs()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn sphere(material: &str, lights: &str, render: &str, shading: Shading) -> Scene {
+    let s = scene(&format!(
+        "[camera]\neye = [0.4, 0.3, 3]\ntarget = [0, 0, 0]\nup = [0, 1, 0]\nfov_y_deg = 45\n\
+         width = 96\nheight = 72\n[ambient]\nintensity = [0.1, 0.1, 0.1]\n{lights}\n\
+         [[material]]\nname = \"m\"\n{material}\n[render]\n{render}\n\
+         [[object]]\ntriangles = [[[0, 0, -100], [0, 0, -100], [0, 0, -100]]]\nmaterial = \"m\"\n"
+    ));
+    with_triangles(s, icosphere(3, DVec3::ZERO, 1.0, shading))
+}
+
+const POINT: &str =
+    "[[light]]\nkind = \"point\"\nposition = [2, 3, 4]\nintensity = [0.8, 0.8, 0.8]\n";
+
+/// (name, scene, what the specialised kernel must leave out) for every effect specialisation.
+fn cases() -> Vec<(String, Scene)> {
+    let mut v = Vec::new();
+    for sh in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+        let shading = format!("shading = \"{}\"", format!("{sh:?}").to_lowercase());
+        let list: Vec<(&str, String, String, String)> = vec![
+            (
+                "diffuse only, grey",
+                "ka = 0.2\nkd = 0.8".into(),
+                POINT.into(),
+                shading.clone(),
+            ),
+            (
+                "coloured Phong specular",
+                "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 20\nalbedo = [1, 0.4, 0.2]".into(),
+                POINT.into(),
+                shading.clone(),
+            ),
+            (
+                "grey Blinn specular",
+                "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 50".into(),
+                POINT.into(),
+                format!("{shading}\nspecular = \"blinn\""),
+            ),
+            (
+                "attenuated, two lights, one dark",
+                "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 8\nalbedo = [0.3, 0.9, 0.5]".into(),
+                format!(
+                    "{POINT}attenuation = [0.5, 0.2, 0.1]\n[[light]]\nkind = \"directional\"\n\
+                     direction = [0, -1, -1]\nintensity = [0, 0, 0]\n"
+                ),
+                shading.clone(),
+            ),
+            (
+                "clamp that bites, two-sided",
+                "ka = 1\nkd = 1\nks = 1\nn = 4".into(),
+                format!(
+                    "{POINT}[[light]]\nkind = \"directional\"\ndirection = [0, 0, -1]\nintensity = [1, 1, 1]\n"
+                ),
+                format!("{shading}\ntwo_sided = true"),
+            ),
+            (
+                "ambient only",
+                "ka = 0.6\nkd = 0.5\nks = 0.5".into(),
+                String::new(),
+                shading.clone(),
+            ),
+            (
+                "no clamp, provoking vertex",
+                "ka = 0.5\nkd = 0.9\nks = 0.9\nn = 3".into(),
+                POINT.into(),
+                format!("{shading}\nclamp = false\nflat_color = \"provoking_vertex\""),
+            ),
+        ];
+        for (name, m, l, r) in list {
+            v.push((format!("{name}, {sh:?}"), sphere(&m, &l, &r, sh)));
+        }
+    }
+    v
+}
+
+#[test]
+fn each_specialisation_gives_the_general_kernels_image_bit_for_bit() {
+    let mut specialised = 0;
+    for (name, s) in cases() {
+        let opts = FastOptions::default();
+        let general = FastOptions {
+            force_general: true,
+            ..Default::default()
+        };
+        let plan = fast::plan(&s, &opts);
+        if plan.kernel != fast::plan(&s, &general).kernel {
+            specialised += 1;
+        }
+        let a = fast::render(&s, &general).unwrap();
+        let b = fast::render(&s, &opts).unwrap();
+        assert!(
+            a.pixels.iter().any(|p| p[3] == 1.0),
+            "{name}: nothing drawn"
+        );
+        same_bits(&a, &b).unwrap_or_else(|e| panic!("{name} ({}): {e}", plan.kernel.describe()));
+    }
+    // Not vacuous: most cases do run a kernel other than the general one.
+    assert!(
+        specialised >= 12,
+        "only {specialised} cases ran a specialised kernel"
+    );
+}
+
+#[test]
+fn the_plan_names_what_is_skipped_and_why() {
+    let s = sphere(
+        "ka = 0.2\nkd = 0.8",
+        POINT,
+        "shading = \"phong\"",
+        Shading::Phong,
+    );
+    let p = fast::plan(&s, &FastOptions::default());
+    let text = p.to_string();
+    assert_eq!(p.kernel.spec, 0, "diffuse-only: no specular kernel");
+    assert!(!p.kernel.rgb, "grey scene: one channel");
+    for want in [
+        "skipped specular",
+        "R, V and pow never computed",
+        "skipped colour",
+        "one channel",
+    ] {
+        assert!(text.contains(want), "plan lacks {want:?}:\n{text}");
+    }
+    let s = sphere(
+        "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 8\nalbedo = [1, 0.5, 0.5]",
+        &format!("{POINT}attenuation = [1, 0.5, 0]"),
+        "shading = \"phong\"\nspecular = \"blinn\"",
+        Shading::Phong,
+    );
+    let p = fast::plan(&s, &FastOptions::default());
+    assert_eq!((p.kernel.spec, p.kernel.rgb, p.kernel.att), (2, true, true));
+    assert!(p.to_string().contains("used    attenuation"));
+}
+
+#[test]
+fn avx2_and_portable_builds_give_the_same_bits() {
+    if Isa::detect() != Isa::Avx2 {
+        eprintln!("no AVX2 on this CPU: only the portable build exists");
+        return;
+    }
+    for (name, s) in cases().into_iter().step_by(3) {
+        let a = fast::render(
+            &s,
+            &FastOptions {
+                isa: Some(Isa::Avx2),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let b = fast::render(
+            &s,
+            &FastOptions {
+                isa: Some(Isa::Portable),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        same_bits(&a, &b).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+#[test]
+fn any_thread_count_gives_the_same_bits() {
+    let mut s = sphere_scene(4, 200, Shading::Phong);
+    s.camera.height = 150;
+    s.render.samples_per_pixel = 4;
+    let one = fast::render(
+        &s,
+        &FastOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for n in [2, 3, 7] {
+        let many = fast::render(
+            &s,
+            &FastOptions {
+                threads: Some(n),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        same_bits(&one, &many).unwrap_or_else(|e| panic!("{n} threads: {e}"));
+    }
+    let bsp = FastOptions {
+        visibility: Some(phong_oracle::scene::Visibility::Bsp),
+        ..Default::default()
+    };
+    let a = fast::render(
+        &s,
+        &FastOptions {
+            threads: Some(1),
+            ..bsp.clone()
+        },
+    )
+    .unwrap();
+    let b = fast::render(
+        &s,
+        &FastOptions {
+            threads: Some(3),
+            ..bsp
+        },
+    )
+    .unwrap();
+    same_bits(&a, &b).unwrap();
+}
+
+#[test]
+fn the_bit_identity_check_fails_on_a_deliberately_wrong_image() {
+    let s = sphere(
+        "ka = 0.2\nkd = 0.8",
+        POINT,
+        "shading = \"phong\"",
+        Shading::Phong,
+    );
+    let a = fast::render(&s, &FastOptions::default()).unwrap();
+    let mut b = a.clone();
+    let i = b.pixels.iter().position(|p| p[3] == 1.0).unwrap();
+    b.pixels[i][0] = f64::from_bits(b.pixels[i][0].to_bits() + 1); // one ulp
+    assert!(same_bits(&a, &b).is_err());
+    // A kernel that drops the ambient term is caught: render the scene without ambient.
+    let mut no_amb = s.clone();
+    no_amb.ambient = DVec3::ZERO;
+    let c = fast::render(&no_amb, &FastOptions::default()).unwrap();
+    assert!(same_bits(&a, &c).is_err());
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic_or_a_nan() {
+    let s = sphere(
+        "ka = 0.2\nkd = 0.8",
+        POINT,
+        "shading = \"phong\"",
+        Shading::Phong,
+    );
+    let e = fast::render(
+        &s,
+        &FastOptions {
+            spp: Some(3),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e, FastError::Spp(3));
+    // Geometry far beyond f32's comfortable range: a clear error naming the file.
+    let mut far = s.clone();
+    far.triangles[0].p[0] = DVec3::new(1e30, 0.0, 0.0);
+    let e = fast::render(&far, &FastOptions::default()).unwrap_err();
+    assert!(matches!(e, FastError::OutOfRange { .. }), "{e}");
+    assert!(e.to_string().contains("test.toml"), "{e}");
+    // Degenerate lights (at a vertex, or kc = kl = kq = 0) are data: finite images.
+    let mut odd = sphere(
+        "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 0",
+        "[[light]]\nkind = \"point\"\nposition = [0, 0, 1]\nintensity = [1, 1, 1]\nattenuation = [0, 0, 1]\n",
+        "shading = \"phong\"\ntwo_sided = true",
+        Shading::Phong,
+    );
+    odd.triangles[0].n = [DVec3::ZERO; 3];
+    // The light exactly at a vertex: d = 0 there, and kq d^2 = 0 divides by zero.
+    let at = odd.triangles[5].p[1];
+    if let phong_oracle::scene::Light::Point { position, .. } = &mut odd.lights[0] {
+        *position = at;
+    }
+    for sh in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+        let img = fast::render(
+            &odd,
+            &FastOptions {
+                shading: Some(sh),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
+    }
+}
