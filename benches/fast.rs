@@ -116,5 +116,10 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // No plots: criterion's plotters backend panics without system fonts here.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

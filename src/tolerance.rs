@@ -119,8 +119,8 @@ pub fn fast_dot_abs(kappa: f64) -> f64 {
     35.0 * U32 * (kappa + 1.0)
 }
 
-/// Absolute error bound (linear) of one fast evaluation I = Ka Ia + sum_i att Ii (Kd max(0, N.L)
-/// + Ks spec), given the sums over lights of att Ii Kd (`kd_ii`) and att Ii Ks (`ks_ii`) for the
+/// Absolute error bound (linear) of one fast evaluation of
+/// `I = Ka Ia + sum_i att Ii (Kd max(0, N.L) + Ks spec)`, given the sums over lights of att Ii Kd (`kd_ii`) and att Ii Ks (`ks_ii`) for the
 /// channel, the exponent n and the conditioning kappa.
 ///
 /// Derivation: the diffuse term inherits the dot error, [`fast_dot_abs`]. The specular base

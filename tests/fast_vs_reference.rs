@@ -20,6 +20,9 @@
 //! lands, so the fast painter's image is compared with the reference z-buffer image (SPEC section
 //! 3: the same image for scenes without interpenetration), coverage and flat colour.
 
+// Pixels are indexed across several parallel arrays (images, hits, edge masks).
+#![allow(clippy::needless_range_loop)]
+
 mod fast_support;
 
 use fast_support::{ExactCam, Rng, base, inside, scene, tri, with_triangles};

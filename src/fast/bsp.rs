@@ -97,8 +97,8 @@ fn classify(p: &Fragment, n: DVec3, d: f64, eps: f64) -> Side {
                     let t = da / (da - dc);
                     let pos = a.0 + (c.0 - a.0) * t;
                     let mut bary = [0.0; 3];
-                    for k in 0..3 {
-                        bary[k] = a.1[k] + (c.1[k] - a.1[k]) * t;
+                    for (k, b) in bary.iter_mut().enumerate() {
+                        *b = a.1[k] + (c.1[k] - a.1[k]) * t;
                     }
                     f.push((pos, bary));
                     b.push((pos, bary));
@@ -139,7 +139,8 @@ pub fn painter_order(scene: &Scene) -> Vec<Fragment> {
         .collect();
     let mut nodes: Vec<Node> = Vec::new();
     // (remaining polygons in list order, where to attach: None = root, Some((node, front?)))
-    let mut work: Vec<(Vec<Poly>, Option<(usize, bool)>)> = vec![(polys, None)];
+    type Work = (Vec<Poly>, Option<(usize, bool)>);
+    let mut work: Vec<Work> = vec![(polys, None)];
     while let Some((list, attach)) = work.pop() {
         let mut it = list.into_iter();
         let Some(first) = it.next() else { continue };

@@ -6,11 +6,11 @@
 //! (attenuation computed). Ambient is a per-material constant and the clamp and two-sided flip are
 //! uniform flags, cheap enough not to multiply the variants.
 //!
-//! The *general* kernel is `shade::<model, true, true>`: every channel, attenuation (1 / (1 + 0 d
-//! + 0 d^2) = 1 exactly for an unattenuated light), both terms. A specialised kernel leaves out
-//! only operations whose results are exact zeros or ones (Ks Ii = 0 makes `Ks Ii spec` +0, a grey
-//! scene makes G and B the same numbers as R), so it gives the general kernel's bits: the tests
-//! check equality, not closeness.
+//! The *general* kernel is `shade::<model, true, true>`: every channel, attenuation
+//! (`1 / (1 + 0 d + 0 d^2)` = 1 exactly for an unattenuated light), both terms. A specialised
+//! kernel leaves out only operations whose results are exact zeros or ones (Ks Ii = 0 makes
+//! `Ks Ii spec` +0, a grey scene makes G and B the same numbers as R), so it gives the general
+//! kernel's bits: the tests check equality, not closeness.
 //!
 //! Everything is camera-relative: the eye is the origin, V = normalize(-P).
 //!
@@ -178,13 +178,13 @@ pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool>(
     let mut n = V8::select(n_ok, n, face);
     let need_v = SPEC != 0 || sh.two_sided;
     let (v, v_ok) = if need_v {
-        p.neg().normalize()
+        p.negated().normalize()
     } else {
         (V8::splat([0.0; 3]), M8::NONE)
     };
     if sh.two_sided {
         let flip = n.dot(v).lt(F8::ZERO) & v_ok;
-        n = V8::select(flip, n.neg(), n);
+        n = V8::select(flip, n.negated(), n);
     }
     let channels = if RGB { 3 } else { 1 };
     let mut total = [F8::ZERO; 3];
@@ -194,7 +194,7 @@ pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool>(
     for (li, light) in sh.lights.iter().enumerate() {
         let (l, ok, att) = match *light {
             LightF::Point { pos, att } => {
-                let d = V8::splat(pos).sub(p);
+                let d = V8::splat(pos).minus(p);
                 let dist2 = d.dot(d);
                 let dist = dist2.sqrt();
                 let ok = dist.gt(F8::ZERO);
@@ -219,10 +219,10 @@ pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool>(
         } else {
             let gate = ndl.gt(F8::ZERO) & v_ok & ok;
             let (base, base_ok) = if SPEC == 1 {
-                let r = n.scale(F8::splat(2.0) * ndl).sub(l);
+                let r = n.scale(F8::splat(2.0) * ndl).minus(l);
                 (r.dot(v), M8::ALL)
             } else {
-                let (h, h_ok) = l.add(v).normalize();
+                let (h, h_ok) = l.plus(v).normalize();
                 (n.dot(h), h_ok)
             };
             F8::select(gate & base_ok, base.clamped_pow(m.n), F8::ZERO)

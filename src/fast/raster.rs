@@ -23,6 +23,9 @@
 //! Each tile (64 x 64 pixels) is rasterized by one thread from its own bins, into its own
 //! buffers, in draw order: the image is the same bits for any number of threads.
 
+// Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
+#![allow(clippy::needless_range_loop)]
+
 use super::kernels::{Shader, shade};
 use super::setup::{RasterTri, SUBPIXEL, View};
 use super::simd::{F8, I8, LANES, M8, V8};
@@ -436,14 +439,13 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 let id = ids.0[lane];
                 let m = ids.eq(id) & left;
                 left = left & !m;
-                let pr = match buf.prepared[id as usize] {
-                    Some(pr) => pr,
-                    None => {
-                        let (c, i) = buf.tris[id as usize];
-                        let pr = prepare(f, &f.chunks[c as usize].tris[i as usize], org, s);
-                        buf.prepared[id as usize] = Some(pr);
-                        pr
-                    }
+                if buf.prepared[id as usize].is_none() {
+                    let (c, i) = buf.tris[id as usize];
+                    let pr = prepare(f, &f.chunks[c as usize].tris[i as usize], org, s);
+                    buf.prepared[id as usize] = Some(pr);
+                }
+                let Some(pr) = &buf.prepared[id as usize] else {
+                    continue;
                 };
                 let [ca, pa, na] = pr.attrs;
                 if pr.mode == Shading::Flat {

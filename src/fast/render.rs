@@ -302,8 +302,8 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
             .into_par_iter()
             .map(|c| {
                 let mut tris = Vec::new();
-                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    let s = &sources[i];
+                let end = ((c + 1) * CHUNK).min(n);
+                for (i, s) in sources.iter().enumerate().take(end).skip(c * CHUNK) {
                     if s.face == [0.0; 3] {
                         continue;
                     }

@@ -128,8 +128,8 @@ impl View {
         let p = self.planes(c);
         let mut o = 0;
         for (i, &v) in p.iter().enumerate() {
-            // `!(v >= 0)` also marks NaN as outside.
-            if !(v >= 0.0) {
+            // NaN compares as neither: it is marked outside too.
+            if v.is_nan() || v < 0.0 {
                 o |= 1 << i;
             }
         }

@@ -9,7 +9,10 @@
 //! images; the tests check this.
 //!
 //! `pow` is not a libm call (which would not vectorise) but `exp2(n log2 x)` with polynomials
-//! accurate to a few f32 ulps; its error bound is derived in `crate::tolerance::FAST_POW_REL`.
+//! accurate to a few f32 ulps; its error bound is derived in `crate::tolerance::fast_pow_rel`.
+
+// Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
+#![allow(clippy::needless_range_loop)]
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -322,7 +325,7 @@ impl V8 {
         }
     }
     #[inline(always)]
-    pub fn sub(self, o: V8) -> V8 {
+    pub fn minus(self, o: V8) -> V8 {
         V8 {
             x: self.x - o.x,
             y: self.y - o.y,
@@ -330,7 +333,7 @@ impl V8 {
         }
     }
     #[inline(always)]
-    pub fn add(self, o: V8) -> V8 {
+    pub fn plus(self, o: V8) -> V8 {
         V8 {
             x: self.x + o.x,
             y: self.y + o.y,
@@ -338,7 +341,7 @@ impl V8 {
         }
     }
     #[inline(always)]
-    pub fn neg(self) -> V8 {
+    pub fn negated(self) -> V8 {
         V8 {
             x: -self.x,
             y: -self.y,
@@ -400,8 +403,8 @@ mod tests {
 
     #[test]
     fn pow_matches_powf_within_its_bound() {
-        // FAST_POW_REL's derivation: relative error <= 16 u + n * |log2 x| * 8 u... checked here
-        // against f64 powf over a grid of bases and exponents.
+        // tolerance::fast_pow_abs's derivation, checked against f64 powf over a grid of bases and
+        // exponents (the bound must hold everywhere, and the error must not be zero everywhere).
         let mut worst = 0.0f64;
         for &n in &[0.0f32, 0.5, 1.0, 2.0, 7.3, 10.0, 50.0, 128.0, 1000.0] {
             for k in 0..=2000 {
