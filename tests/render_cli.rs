@@ -199,10 +199,6 @@ fn bad_options_are_errors() {
         &["--spp 1024"],
     );
     assert_error(
-        &run(&["render", scene, "-o", out, "--renderer", "fast"]),
-        &["fast", "not available"],
-    );
-    assert_error(
         &run(&["render", scene, "-o", out, "--visibility", "bsp"]),
         &["BSP", "--visibility zbuffer"],
     );

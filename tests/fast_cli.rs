@@ -1,0 +1,148 @@
+//! `phong-oracle render --renderer fast [--explain] [--json]` end to end on the built binary,
+//! and the fast image of every fixture scene against the reference image (`diff` gates).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_phong-oracle"))
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/scenes")
+        .join(name)
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run phong-oracle")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn renders_with_the_fast_renderer_and_explains_the_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.png");
+    let scene = fixture("tutorial7.toml");
+    let o = run(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--renderer",
+        "fast",
+        "--explain",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(out.is_file());
+    let e = text(&o.stderr);
+    for want in [
+        "fast renderer plan",
+        "used    specular",
+        "skipped attenuation",
+        "kernel",
+        "simd",
+    ] {
+        assert!(e.contains(want), "--explain lacks {want:?}: {e}");
+    }
+    assert!(text(&o.stdout).contains("fast"));
+    let o = run(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--renderer",
+        "fast",
+        "--json",
+        "--explain",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["renderer"], "fast");
+    assert_eq!(v["covered_pixels"].as_u64().map(|c| c > 0), Some(true));
+    assert!(
+        v["plan"]["effects"]
+            .as_array()
+            .is_some_and(|a| a.len() == 8),
+        "{v}"
+    );
+}
+
+#[test]
+fn bad_options_exit_2_without_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.exr");
+    let scene = fixture("tutorial7.toml");
+    let o = run(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--renderer",
+        "fast",
+        "--spp",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).starts_with("error: "),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn every_fixture_scene_renders_fast_close_to_the_reference() {
+    // The fast image of each fixture passes `diff` against the reference image with the edge
+    // tolerance (coverage may differ within snapping distance of an edge: 1 px) and a mean error
+    // gate of 1e-3 (the per-mode bounds are per-sample; this is the end-to-end smoke test).
+    let dir = tempfile::tempdir().unwrap();
+    for f in std::fs::read_dir(fixture("")).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let r = dir.path().join("r.exr");
+        let t = dir.path().join("f.exr");
+        let o = run(&["render", p.to_str().unwrap(), "-o", r.to_str().unwrap()]);
+        if o.status.code() != Some(0) {
+            continue; // not a scene the reference renders (e.g. a BSP exercise)
+        }
+        let o = run(&[
+            "render",
+            p.to_str().unwrap(),
+            "-o",
+            t.to_str().unwrap(),
+            "--renderer",
+            "fast",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}: {}",
+            p.display(),
+            text(&o.stderr)
+        );
+        let o = run(&[
+            "diff",
+            r.to_str().unwrap(),
+            t.to_str().unwrap(),
+            "--edge-tolerance",
+            "1",
+            "--fail",
+            "0.02",
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_default();
+        assert_eq!(o.status.code(), Some(0), "{}: {v}", p.display());
+        assert!(
+            v["mean"].as_f64().is_some_and(|m| m < 1e-3),
+            "{}: {v}",
+            p.display()
+        );
+    }
+}
