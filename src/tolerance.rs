@@ -178,6 +178,12 @@ pub fn fast_phong_abs(
     eval_abs + (kd_ii + 2.0 * (1.0 + n) * ks_ii) * (4.0 / n_min + 2.0 * kappa) * 2.0 * bary_abs
 }
 
+/// A clamp is skipped only when every channel's largest possible value is at most 1 minus this:
+/// the margin absorbs the rounding of any renderer that evaluates the sum (a few terms in f32
+/// carry a relative error of about 1e-6, far below 1e-3), so a skipped clamp could never have
+/// changed a value. Units: linear.
+pub const CLAMP_SKIP_MARGIN: f64 = 1e-3;
+
 /// Plane thickness of the fast path's own BSP (`fast::bsp`), relative to `Scene::extent()`.
 ///
 /// Derivation: a vertex's signed distance n.P - d is computed in f64 from world positions of

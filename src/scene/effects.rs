@@ -9,6 +9,7 @@
 //! result.
 
 use super::{Light, Scene, SpecularModel};
+use crate::tolerance::CLAMP_SKIP_MARGIN;
 use glam::DVec3;
 use std::fmt;
 
@@ -54,11 +55,6 @@ impl fmt::Display for EffectNote {
     }
 }
 
-/// A clamp is skipped only when every channel's largest possible value is at most 1 minus this:
-/// the margin absorbs the rounding of any renderer that evaluates the sum (a few terms in f32
-/// carry a relative error of about 1e-6, far below 1e-3), so a skipped clamp could never have
-/// changed a value. Units: linear.
-pub const CLAMP_SKIP_MARGIN: f64 = 1e-3;
 
 fn grey(c: DVec3) -> bool {
     c.x == c.y && c.y == c.z
