@@ -118,6 +118,140 @@ pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
 
 // ---- fast path --------------------------------------------------------------------------------
 
+/// Relative error of the fast path's vectorised `max(0, x)^n = exp2(n log2 x)` (`fast::simd`), as
+/// a function of y = n log2 x, in units of U32.
+///
+/// Derivation. log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
+/// round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the factor log2(e) 3u:
+/// 8u relative on log2 m, whose magnitude is <= |log2 x|; adding the exponent rounds once more:
+/// |d log2 x| <= 9u |log2 x| + 1.1e-9 (series truncation t^11 / 11 with |t| <= 0.1716, times
+/// log2 e). y = n log2 x rounds once: |dy| <= 10u |y| + 1.1e-9 n. exp2: y - round(y) is exact,
+/// g = f ln 2 rounds twice, the degree-7 Horner polynomial (7 mul + 7 add, value in [0.7, 1.42])
+/// 8u, truncation 5e-9 < 0.1u, scaling by 2^k exact: 10u. An error dy in y is a relative error
+/// ln 2 dy in 2^y. Total: 10u + ln 2 (10u |y| + 1.1e-9 n), doubled for second-order terms and
+/// margin.
+pub fn fast_pow_rel(y_abs: f64, n: f64) -> f64 {
+    2.0 * (10.0 * U32 + std::f64::consts::LN_2 * (10.0 * U32 * y_abs + 1.1e-9 * n))
+}
+
+/// Absolute error bound of the fast `max(0, x)^n` for an exact value `want` = x^n: the relative
+/// bound of [`fast_pow_rel`] at y = log2(want), plus 2^-125 for results the fast path flushes to
+/// zero (y < -126) or that go subnormal in the final scaling. Units: the power's own (<= 1).
+pub fn fast_pow_abs(want: f64, n: f64) -> f64 {
+    let y = if want > 0.0 { want.log2().abs() } else { 0.0 };
+    want * fast_pow_rel(y, n) + 2f64.powi(-125)
+}
+
+/// How far (raster pixels) snapping to 8 subpixel bits can move an edge: each vertex moves by at
+/// most half a fixed-point step (2^-9 px) per axis, so by at most sqrt(2) 2^-9 = 2.8e-3 px, and
+/// a point of an edge between two moved vertices by at most the larger of the two. Units: px.
+pub const FAST_SNAP_PX: f64 = std::f64::consts::SQRT_2 / 512.0;
+
+/// Relative error of the fast path's f32 vertex transform, as a fraction of a vertex's raster
+/// magnitude (its distance in pixels from the image centre plus the image's half diagonal).
+///
+/// Derivation: the camera-relative position is exact to f32 rounding (one rounding, u); the
+/// rotation is a 3-term dot product (5 ops), the projection scale one multiply, near-plane
+/// clipping a lerp (4 ops) and the perspective division and viewport map 4 more: ~12 roundings,
+/// each relative to the magnitude of the quantity, which in raster terms is the vertex's raster
+/// magnitude. Doubled for margin: gamma(24, U32) = 1.4e-6.
+pub const FAST_VERTEX_RASTER_REL: f64 = gamma(24, U32);
+
+/// Samples closer than this to an edge (whose endpoints have raster magnitudes up to `mag_px`)
+/// may be covered differently by the fast path than by exact arithmetic: snapping plus the f32
+/// transform error of the endpoints. Units: px.
+pub fn fast_coverage_slack_px(mag_px: f64) -> f64 {
+    FAST_SNAP_PX + FAST_VERTEX_RASTER_REL * mag_px
+}
+
+/// Absolute error of one f32 evaluation of the illumination model by the fast kernels, per unit
+/// of `Ii Kd` (diffuse), for light/eye conditioning `kappa`.
+///
+/// Derivation: camera-relative positions are rounded once (u of |P - eye|); d = light - P then
+/// carries an absolute error u (|light - eye| + |P - eye|), i.e. a relative error u kappa with
+/// kappa = (|light - eye| + |P - eye|) / |light - P| (1 for directional lights). Each
+/// normalisation (3 mul, 2 add, sqrt, div, 3 mul: 10 roundings) adds 10u to a direction; a dot
+/// product of two unit vectors 5 more, and the products and sums of the terms ~10: a dot such as
+/// N.L is within (10 + 10 + 5 + 10) u (kappa + 1) = 35u (kappa + 1) of the exact one.
+pub fn fast_dot_abs(kappa: f64) -> f64 {
+    35.0 * U32 * (kappa + 1.0)
+}
+
+/// Absolute error bound (linear) of one fast evaluation of
+/// `I = Ka Ia + sum_i att Ii (Kd max(0, N.L) + Ks spec)`, given the sums over lights of att Ii Kd (`kd_ii`) and att Ii Ks (`ks_ii`) for the
+/// channel, the exponent n and the conditioning kappa.
+///
+/// Derivation: the diffuse term inherits the dot error, [`fast_dot_abs`]. The specular base
+/// R.V = 2 (N.L)(N.V) - L.V has twice that error (N.L enters twice); x^n turns an absolute base
+/// error e into n x^(n-1) e <= n e: the growth of x^n error with n, hence the (1 + n) factor
+/// (1 for the base itself). The pow itself adds at most [`fast_pow_rel`] at |y| <= 1/ln 2 (where
+/// 2^y |y| peaks) times the value (<= 1). The ambient product and the final sums add 8u per unit
+/// of the result (<= 1 + kd_ii + ks_ii). The reference's own error, ILLUMINATION_REL (1e-14), is
+/// added so that the bound is against the oracle, not the exact value.
+pub fn fast_eval_abs(kd_ii: f64, ks_ii: f64, n: f64, kappa: f64) -> f64 {
+    let d = fast_dot_abs(kappa);
+    let pow = fast_pow_rel(1.0 / std::f64::consts::LN_2, n);
+    kd_ii * d
+        + ks_ii * (2.0 * (1.0 + n) * d + pow)
+        + 8.0 * U32 * (1.0 + kd_ii + ks_ii)
+        + ILLUMINATION_REL * (1.0 + n) * (1.0 + kd_ii + ks_ii)
+}
+
+/// Absolute error of the fast path's perspective-correct barycentrics at a sample, for a
+/// triangle whose smallest raster altitude is `h_min_px` and whose vertices have raster
+/// magnitude at most `mag_px`.
+///
+/// Derivation: the interpolation planes are exact functions of the f32 vertex raster positions,
+/// which are off by at most FAST_VERTEX_RASTER_REL mag_px (see there); a barycentric's gradient
+/// is 1 / altitude, so moving a vertex by delta changes it by at most delta / h_min. Evaluating
+/// the planes (f64 base narrowed once, one f32 add) and U / Q (one division, one multiply)
+/// rounds 4 more times: 8u with margin.
+pub fn fast_bary_abs(mag_px: f64, h_min_px: f64) -> f64 {
+    FAST_VERTEX_RASTER_REL * mag_px / h_min_px + 8.0 * U32
+}
+
+/// Fast-vs-reference bound for a Gouraud sample: the vertex evaluations' error plus the
+/// barycentric error times the largest colour difference across the triangle (two barycentrics
+/// move, each weighting a difference of at most `colour_range`).
+pub fn fast_gouraud_abs(eval_abs: f64, bary_abs: f64, colour_range: f64) -> f64 {
+    eval_abs + 2.0 * bary_abs * colour_range + 4.0 * U32
+}
+
+/// Fast-vs-reference bound for a Phong sample: one evaluation's error plus the effect of the
+/// barycentric error on the interpolated normal and position. Interpolated normals of a
+/// triangle whose unit vertex normals differ by at most 2 move by 2 (2 bary_abs) and, after
+/// renormalising a vector of length >= `n_min`, their direction by 4 bary_abs / n_min; the
+/// position moves by 2 bary_abs of the triangle's size, a direction error of at most
+/// 2 bary_abs kappa in L and V. A dot product inherits the sum, the specular base twice, and
+/// x^n multiplies by n: (kd_ii + 2 (1 + n) ks_ii) (4 / n_min + 2 kappa) 2 bary_abs.
+pub fn fast_phong_abs(
+    eval_abs: f64,
+    bary_abs: f64,
+    kd_ii: f64,
+    ks_ii: f64,
+    n: f64,
+    n_min: f64,
+    kappa: f64,
+) -> f64 {
+    eval_abs + (kd_ii + 2.0 * (1.0 + n) * ks_ii) * (4.0 / n_min + 2.0 * kappa) * 2.0 * bary_abs
+}
+
+/// A clamp is skipped only when every channel's largest possible value is at most 1 minus this:
+/// the margin absorbs the rounding of any renderer that evaluates the sum (a few terms in f32
+/// carry a relative error of about 1e-6, far below 1e-3), so a skipped clamp could never have
+/// changed a value. Units: linear.
+pub const CLAMP_SKIP_MARGIN: f64 = 1e-3;
+
+/// Plane thickness of the fast path's own BSP (`fast::bsp`), relative to `Scene::extent()`.
+///
+/// Derivation: a vertex's signed distance n.P - d is computed in f64 from world positions of
+/// magnitude <= extent (plus the eye's offset, which the scene bounds include): about 8 operations,
+/// each with relative error U64 of the extent, so round-off is below gamma(8) extent = 8.9e-16
+/// extent; split points carry one more interpolation (a few U64). 1e-9 is six orders above that
+/// (vertices shared by adjacent triangles classify the same way) and far below any feature of a
+/// scene one would draw (a 1 km scene: 1 micrometre). Units: world length / world length.
+pub const FAST_BSP_PLANE_EPS_REL: f64 = 1e-9;
+
 // ---- image comparison -------------------------------------------------------------------------
 
 /// Default `--fail` threshold, linear: half an 8-bit code of the linear encoding, plus storage.

@@ -198,11 +198,6 @@ fn bad_options_are_errors() {
         &run(&["render", scene, "-o", out, "--spp", "1024"]),
         &["--spp 1024"],
     );
-    assert_error(
-        &run(&["render", scene, "-o", out, "--renderer", "fast"]),
-        &["fast", "not available"],
-    );
-    // `--visibility bsp` works since the BSP module landed (tests/bsp_render.rs).
     let missing = dir.path().join("missing.toml");
     assert_error(
         &run(&["render", missing.to_str().unwrap(), "-o", out]),

@@ -8,6 +8,7 @@ mod diff;
 mod eval;
 mod grade;
 mod render;
+mod render_fast;
 mod report;
 
 use clap::{Parser, Subcommand};
