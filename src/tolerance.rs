@@ -488,3 +488,8 @@ pub const ZTEST_ALPHA_FIXTURES: f64 = 0.01;
 /// (linear): half an 8-bit code. Measured agreement is ~1e-7 (f32 shading in llvmpipe); the gate is
 /// the visibility threshold, so any disagreement a person could see in 8 bits fails.
 pub const PYRENDER_INTERIOR: f64 = DIFF_FAIL_LINEAR_PNG;
+
+/// The report's gate between the fast path and the reference on fixture scenes (linear): half an
+/// 8-bit code with 1 px of edge tolerance. The tested per-mode bounds (`fast_*_abs`) are far
+/// tighter on interior samples; this gate asks that no difference be visible in an 8-bit image.
+pub const FAST_REPORT_GATE: f64 = DIFF_FAIL_LINEAR_PNG;

@@ -33,6 +33,7 @@ fn quick_json_has_every_pipeline_with_finite_numbers() {
         .map(|r| r["pipeline"].as_str().unwrap())
         .collect();
     assert!(scenes.len() >= 3, "{scenes:?}");
+    assert!(v["stability"].as_array().is_some_and(|c| !c.is_empty()));
     // Every scene has every pipeline.
     for s in &scenes {
         for p in &pipelines {

@@ -1,8 +1,10 @@
 //! What accuracy costs in time (`phong-oracle bench`): every pipeline on the same scenes, the
 //! median time of several runs, and the error against the reference at its highest setting.
 //!
-//! Pipelines: the f64 reference at 1 and k x k samples per pixel; the fast f32 path (see
-//! [`Pipeline`]); and, when `scripts/setup_python.sh` has made `.venv`, the peers pyrender (Mesa
+//! Pipelines: the f64 reference at 1 and k x k samples per pixel; the fast f32 path in the
+//! scene's shading mode with its effect specialisation and with every effect forced on, and in each
+//! of flat, Gouraud and Phong shading (against the truth in the scene's own mode, so the row shows
+//! what that mode gives up); and, when `scripts/setup_python.sh` has made `.venv`, the peers pyrender (Mesa
 //! llvmpipe) and Mitsuba 3, timed by `scripts/bench_*.py` in the same run, their error taken from
 //! the committed fixture image of the same scene where there is one.
 
@@ -10,9 +12,10 @@ pub mod plot;
 pub mod scenes;
 
 use crate::compare::{DiffOptions, diff};
+use crate::fast::{self, FastOptions};
 use crate::image_io::{self, Image};
 use crate::reference::render::{RenderOptions, render};
-use crate::scene::{Encoding, Scene};
+use crate::scene::{Encoding, Scene, Shading};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -39,18 +42,36 @@ pub fn default_scenes(fixtures: &Path) -> Vec<PathBuf> {
 pub enum Pipeline {
     /// The f64 oracle with `spp` samples per pixel (a square number).
     Reference { spp: u32 },
+    /// The f32 fast path at 1 spp: `shading` overrides the scene's mode; `general` forces the
+    /// all-effects kernel instead of the one specialised to the scene's effects.
+    Fast {
+        shading: Option<Shading>,
+        general: bool,
+    },
 }
 
 impl Pipeline {
     pub fn name(&self) -> String {
         match self {
             Pipeline::Reference { spp } => format!("reference f64, {spp} spp"),
+            Pipeline::Fast {
+                shading: None,
+                general: false,
+            } => "fast f32, scene's shading, specialised".into(),
+            Pipeline::Fast {
+                shading: None,
+                general: true,
+            } => "fast f32, scene's shading, every effect on".into(),
+            Pipeline::Fast {
+                shading: Some(m), ..
+            } => format!("fast f32, {} shading", format!("{m:?}").to_lowercase()),
         }
     }
 
     pub fn kind(&self) -> &'static str {
         match self {
             Pipeline::Reference { .. } => "reference",
+            Pipeline::Fast { .. } => "fast",
         }
     }
 
@@ -63,6 +84,14 @@ impl Pipeline {
                     ..RenderOptions::default()
                 },
             )),
+            Pipeline::Fast { shading, general } => {
+                let opts = FastOptions {
+                    shading,
+                    force_general: general,
+                    ..FastOptions::default()
+                };
+                Ok(fast::render(scene, &opts)?)
+            }
         }
     }
 }
@@ -162,10 +191,26 @@ pub fn error(
 
 /// The pipelines measured on every scene, besides the truth.
 pub fn pipelines(opts: &BenchOptions) -> Vec<Pipeline> {
-    opts.reference_spp
+    let mut v: Vec<Pipeline> = opts
+        .reference_spp
         .iter()
         .map(|&spp| Pipeline::Reference { spp })
-        .collect()
+        .collect();
+    v.push(Pipeline::Fast {
+        shading: None,
+        general: false,
+    });
+    v.push(Pipeline::Fast {
+        shading: None,
+        general: true,
+    });
+    for m in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+        v.push(Pipeline::Fast {
+            shading: Some(m),
+            general: false,
+        });
+    }
+    v
 }
 
 /// Measures every pipeline on one scene; `name` labels the rows.

@@ -70,6 +70,7 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
             }
         };
         let ours = checks::reference(&s);
+        comparisons.push(checks::fast(&name, &s, &ours));
         let expected = fixtures.join("reference").join(format!("{name}.exr"));
         if expected.is_file() {
             comparisons.push(checks::fixture(&name, &s, &ours, &expected));

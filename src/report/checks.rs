@@ -4,10 +4,13 @@
 
 use super::Comparison;
 use crate::compare::{DiffOptions, DiffReport, diff, heatmap};
+use crate::fast::{self, FastOptions};
 use crate::image_io::{self, Image};
 use crate::reference::render::{RenderOptions, render};
 use crate::scene::{Encoding, Scene, Shading};
-use crate::tolerance::{PYRENDER_INTERIOR, ZTEST_ALPHA_FIXTURES, ZTEST_REFERENCE_SPP};
+use crate::tolerance::{
+    FAST_REPORT_GATE, PYRENDER_INTERIOR, ZTEST_ALPHA_FIXTURES, ZTEST_REFERENCE_SPP,
+};
 use std::path::Path;
 
 /// The reference render of `scene` at its own settings.
@@ -207,4 +210,50 @@ pub fn pyrender(name: &str, scene: &Scene, dir: &Path) -> anyhow::Result<Vec<Com
         });
     }
     Ok(out)
+}
+
+/// Bounded tier: the fast f32 path against the reference at the scene's own settings, within
+/// [`FAST_REPORT_GATE`] per channel and 1 px of edge tolerance.
+pub fn fast(name: &str, scene: &Scene, reference: &Image) -> Comparison {
+    let mut c = Comparison {
+        scene: name.into(),
+        kind: "fast".into(),
+        pass: false,
+        metric: String::new(),
+        detail: String::new(),
+        images: Vec::new(),
+    };
+    let t0 = std::time::Instant::now();
+    let img = match fast::render(scene, &FastOptions::default()) {
+        Ok(i) => i,
+        Err(e) => {
+            c.metric = "the fast path refused the scene".into();
+            c.detail = e.to_string();
+            return c;
+        }
+    };
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let opts = DiffOptions {
+        fail: FAST_REPORT_GATE,
+        edge_tolerance: 1,
+        ..DiffOptions::default()
+    };
+    match diff(reference, &img, &opts) {
+        Ok(r) => {
+            c.pass = r.pass;
+            c.metric = format!(
+                "mean abs {:.2e}, max {:.2e}, {} edge pixels tolerated ({ms:.1} ms)",
+                r.mean, r.max.value, r.edge_tolerated
+            );
+            if !r.pass {
+                c.detail = where_(&r);
+            }
+            c.images = with_heatmap(reference, &img, &DiffOptions::default());
+        }
+        Err(e) => {
+            c.metric = "comparison error".into();
+            c.detail = e.to_string();
+        }
+    }
+    c
 }
