@@ -296,7 +296,7 @@ fn build_page(
                 if cap == "reference" {
                     continue;
                 }
-                body += &img(im, &format!("{} {}: {cap}", c.kind, c.scene), 2);
+                body += &img(im, &format!("{}: {cap}", c.scene), 2);
             }
         }
         body += "</div>";

@@ -27,10 +27,15 @@ fn where_(r: &DiffReport) -> String {
     s
 }
 
-fn with_heatmap(reference: &Image, test: &Image, opts: &DiffOptions) -> Vec<(String, Image)> {
+fn with_heatmap(
+    reference: &Image,
+    test: &Image,
+    opts: &DiffOptions,
+    what: &str,
+) -> Vec<(String, Image)> {
     let mut v = vec![
         ("reference".to_string(), reference.clone()),
-        ("test".to_string(), test.clone()),
+        (what.to_string(), test.clone()),
     ];
     if let Ok((map, scale)) = heatmap(reference, test, opts, None) {
         v.push((format!("|difference| (full scale {scale:.2e})"), map));
@@ -81,7 +86,7 @@ pub fn fixture(name: &str, scene: &Scene, rendered: &Image, expected_path: &Path
     if let Some(i) = first {
         let w = rendered.width as usize;
         c.detail = format!("first at ({}, {})", i % w, i / w);
-        c.images = with_heatmap(&expected, rendered, &DiffOptions::default());
+        c.images = with_heatmap(&expected, rendered, &DiffOptions::default(), "this render");
     }
     c
 }
@@ -163,6 +168,7 @@ pub fn mitsuba(name: &str, scene: &Scene, dir: &Path) -> anyhow::Result<Option<C
                 mask: opts.mask.clone(),
                 ..DiffOptions::default()
             },
+            "Mitsuba 3",
         ),
     }))
 }
@@ -206,7 +212,7 @@ pub fn pyrender(name: &str, scene: &Scene, dir: &Path) -> anyhow::Result<Vec<Com
                 r.mean, r.edge_tolerated, r.failed_pixels
             ),
             detail: if r.pass { String::new() } else { where_(&r) },
-            images: with_heatmap(&ours, &theirs, &DiffOptions::default()),
+            images: with_heatmap(&ours, &theirs, &DiffOptions::default(), "pyrender"),
         });
     }
     Ok(out)
@@ -248,7 +254,7 @@ pub fn fast(name: &str, scene: &Scene, reference: &Image) -> Comparison {
             if !r.pass {
                 c.detail = where_(&r);
             }
-            c.images = with_heatmap(reference, &img, &DiffOptions::default());
+            c.images = with_heatmap(reference, &img, &DiffOptions::default(), "fast f32");
         }
         Err(e) => {
             c.metric = "comparison error".into();

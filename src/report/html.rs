@@ -62,7 +62,8 @@ pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
     s + "</table>"
 }
 
-/// The whole page.
+/// The whole page. A small script records, once the page has loaded, how many of its images
+/// decoded (`data-images-loaded` / `data-images-total` on <body>), for headless-browser checks.
 pub fn page(title: &str, body: &str) -> String {
     format!(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title><style>\
@@ -70,7 +71,11 @@ pub fn page(title: &str, body: &str) -> String {
          table{{border-collapse:collapse;margin:8px 0}} td,th{{border:1px solid #ccc;padding:3px 8px;font-size:13px}}\
          .pass{{color:#070}} .fail{{color:#b00;font-weight:bold}} tr.fail td{{background:#fee}}\
          figure{{display:inline-block;margin:4px 8px;text-align:center;vertical-align:top}} figcaption{{font-size:12px}}\
-         .scene{{border-top:1px solid #ddd;margin-top:16px}}</style></head><body><h1>{t}</h1>\n{body}\n</body></html>\n",
+         .scene{{border-top:1px solid #ddd;margin-top:16px}}</style></head><body><h1>{t}</h1>\n{body}\n\
+         <script>window.addEventListener('load',()=>{{const i=[...document.images];\
+         document.body.dataset.imagesTotal=i.length;\
+         document.body.dataset.imagesLoaded=i.filter(x=>x.complete&&x.naturalWidth>0).length;}});</script>\
+         </body></html>\n",
         t = escape(title)
     )
 }
