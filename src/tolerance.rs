@@ -130,6 +130,61 @@ pub const METRIC_REL: f64 = gamma(5, U64);
 
 // ---- grading ----------------------------------------------------------------------------------
 
+/// Default per-pixel `fail` threshold when grading a student's linear 8-bit PNG against the f64
+/// reference, linear.
+///
+/// Derivation: a correct student renderer computes in f32; a few hundred operations per pixel
+/// (transform, interpolation, normalisations, powf, a few lights) put its value within
+/// gamma(256, U32) = 1.5e-5 (relative, values <= 1) of the exact one; the PNG rounds that to
+/// within half a code (0.5/255); decoding and differencing add gamma(4, U64). A pixel beyond
+/// 0.5/255 + gamma(256, U32) + gamma(4, U64) = 1.9761e-3 cannot come from a correct f32
+/// renderer: it is at least one code off where the exact value is not near a rounding tie.
+pub const GRADE_FAIL_LINEAR_PNG: f64 = DIFF_FAIL_LINEAR_PNG + gamma(256, U32);
+
+/// As [`GRADE_FAIL_LINEAR_PNG`] for an sRGB PNG: the widest sRGB half code
+/// ([`DIFF_FAIL_SRGB_PNG`]) plus the f32 renderer's gamma(256, U32) (the curve's slope is at most
+/// 12.92 in encoded units, but the threshold is in linear units, where the f32 error is the
+/// value's own).
+pub const GRADE_FAIL_SRGB_PNG: f64 = DIFF_FAIL_SRGB_PNG + gamma(256, U32);
+
+/// Default edge tolerance of image grading, pixels: one. A student renderer that snaps vertices
+/// differently or breaks coverage ties by another rule than the top-left one moves an edge by at
+/// most one pixel; the diff engine then matches the pixel with its 3 x 3 neighbourhood.
+pub const GRADE_EDGE_TOLERANCE_PX: u32 = 1;
+
+/// The image diagnosis's "far better" factor (unitless): a catalogue render explains a
+/// submission only if its distance to it is at most this fraction of the correct render's.
+///
+/// Justification. Distances are mean absolute 8-bit code differences
+/// ([`crate::grade::diagnosis::Codes::distance`]). A correct submission with independent,
+/// symmetric noise n (JPEG-like artefacts, dithering) is at E|n| from the correct render and at
+/// E|n - d| >= E|n| (the median of n is 0) from a render that differs by d at a pixel: a wrong
+/// candidate is never *closer* in expectation, so its ratio is >= 1 up to sampling fluctuation
+/// (tiny over thousands of pixels). A submission with mistake m and the same noise is at E|n| from
+/// m's render and at E|n + d_m| from the correct one: the ratio is E|n| / E|n + d_m|, below 1/2 as
+/// soon as the mistake's effect is about the noise's size. 1/2 keeps a factor 2 of margin on the
+/// side of not blaming noise on a mistake. A pair of mistakes replaces the best single one only
+/// if it is far better by the same factor (a single explanation is preferred, Occam).
+pub const DIAGNOSIS_FRACTION: f64 = 0.5;
+
+/// The noise floor of the image diagnosis, 8-bit codes (mean absolute code difference over
+/// pixels and R, G, B): the best catalogue render must be at most this far from the submission,
+/// i.e. it must explain the submission up to noise, not merely be less wrong than the correct
+/// render.
+///
+/// Justification: uniform integer noise of +/-2 codes has E|n| = (0 + 1 + 1 + 2 + 2) / 5 = 1.2
+/// codes; blockwise (JPEG-like, 8 x 8 blocks with a common offset of up to +/-2 codes plus
+/// +/-1 per pixel) about 1.6. A residual of 3 codes is about twice the worst noise a submission
+/// can carry and still be called an image of that mistake; a submission farther than that from
+/// every candidate has something else wrong with it (another scene, a mistake outside the
+/// catalogue) and gets no diagnosis.
+pub const DIAGNOSIS_NOISE_FLOOR_CODES: f64 = 3.0;
+
+/// How many of the best single mistakes are combined in pairs (so at most 5 * 4 / 2 = 10 pair
+/// renders per submission, cached per scene). Not a tolerance: a cost bound. Five covers a
+/// second mistake that ranks low alone because the first one dominates the image.
+pub const DIAGNOSIS_PAIR_POOL: usize = 5;
+
 // ---- cross-renderer fixtures ------------------------------------------------------------------
 
 // ---- hand calculations (tutorial-style numeric answers) -----------------------------------------

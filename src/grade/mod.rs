@@ -1,7 +1,9 @@
 //! Grading: student images, numeric answers and BSP orders, each with a diagnosis from the
 //! mistake catalogue (SPEC section 10), and reports (JSON, Gradescope, HTML).
 
+pub mod diagnosis;
 pub mod gradescope;
+pub mod image;
 pub mod numbers;
 
 use serde::Serialize;
