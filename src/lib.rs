@@ -8,10 +8,12 @@
 //! - [`grade`]: grading of student images, numeric answers and BSP orders.
 //! - [`image_io`]: PNG and EXR reading and writing.
 
+pub mod bench;
 pub mod compare;
 pub mod fast;
 pub mod grade;
 pub mod image_io;
 pub mod reference;
+pub mod report;
 pub mod scene;
 pub mod tolerance;

@@ -2,10 +2,12 @@
 //! calling the library. Exit codes (SPEC section 9): 0 pass, 1 fail, 2 error.
 
 mod args;
+mod bench;
 mod diff;
 mod eval;
 mod grade;
 mod render;
+mod report;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -31,6 +33,10 @@ enum Command {
     Diff(diff::Args),
     /// Render a scene to an EXR (linear f32, alpha = coverage) or PNG image.
     Render(render::Args),
+    /// What accuracy costs in time: every pipeline's median time and error against the truth.
+    Bench(bench::Args),
+    /// Verify everything on the fixtures: every comparison with its verdict, and an HTML page.
+    Report(report::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -47,6 +53,8 @@ pub fn main() -> ExitCode {
         Command::Grade(a) => grade::run(a),
         Command::Diff(a) => diff::run(a),
         Command::Render(a) => render::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Report(a) => report::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
