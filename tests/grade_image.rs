@@ -160,7 +160,10 @@ fn every_mistake_that_changes_a_fixture_image_is_diagnosed_as_itself() {
             );
             // Through the image the grader decodes, too.
             let via_image = rs.diagnose(&Codes::of_submission(&sub.decoded(enc), enc));
-            assert_eq!(via_image.diagnosis.mistake, g.diagnosis.mistake, "{path}: {d}");
+            assert_eq!(
+                via_image.diagnosis.mistake, g.diagnosis.mistake,
+                "{path}: {d}"
+            );
         }
         // The correct render: no diagnosis.
         let g = rs.diagnose(&rs.codes(Deviations::NONE));
@@ -209,8 +212,15 @@ fn one_pixel_edge_differences_are_not_diagnosed_and_pass() {
         let correct = rs.codes(Deviations::NONE);
         let (sparse, changed) = edge_shift(&correct, 7);
         // Antialiased scenes (2 x 2 supersampling) have few sharp steps.
-        let enough = if rs.scene().render.samples_per_pixel == 1 { 10 } else { 1 };
-        assert!(changed >= enough, "{path}: only {changed} edge pixels changed");
+        let enough = if rs.scene().render.samples_per_pixel == 1 {
+            10
+        } else {
+            1
+        };
+        assert!(
+            changed >= enough,
+            "{path}: only {changed} edge pixels changed"
+        );
         let mut subs = vec![("sparse".to_string(), sparse)];
         for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
             subs.push((format!("shift ({dx}, {dy})"), shifted(&correct, dx, dy)));
@@ -220,7 +230,11 @@ fn one_pixel_edge_differences_are_not_diagnosed_and_pass() {
             assert_ne!(sub, *correct);
             let g = rs.diagnose(&sub);
             if what == "sparse" {
-                assert_eq!(g.diagnosis.mistake, None, "{path} {what}: {:#?}", g.diagnosis);
+                assert_eq!(
+                    g.diagnosis.mistake, None,
+                    "{path} {what}: {:#?}",
+                    g.diagnosis
+                );
             } else {
                 // A whole-image shift also moves interior gradients; on a scene with steep ones
                 // (near_plane) it is nearer to corner sampling's half-pixel shift than to the
@@ -372,7 +386,10 @@ fn print_effects() {
     for path in SCENES {
         let rs = renders(path);
         let correct = rs.codes(Deviations::NONE);
-        println!("{path}: identical to correct: {:?}", rs.singles().identical_to_correct);
+        println!(
+            "{path}: identical to correct: {:?}",
+            rs.singles().identical_to_correct
+        );
         for s in &rs.singles().candidates {
             println!(
                 "  {:<24} {:>8.3} codes  aliases {:?}",
@@ -383,4 +400,3 @@ fn print_effects() {
         }
     }
 }
-

@@ -3,7 +3,10 @@
 use super::{Outcome, args};
 use anyhow::{Context, bail};
 use glam::DVec3;
+use phong_oracle::grade::batch;
 use phong_oracle::grade::gradescope::{Results, Test};
+use phong_oracle::grade::html;
+use phong_oracle::grade::image::ImageThresholds;
 use phong_oracle::grade::numbers::{self, Answers, Site};
 use phong_oracle::reference::point;
 use phong_oracle::scene;
@@ -19,6 +22,66 @@ pub(crate) struct Args {
 enum What {
     /// Grade numeric answers (ambient, diffuse, specular, total) at a point, with a diagnosis.
     Numbers(NumbersArgs),
+    /// Grade a rendered image against the reference, with a diagnosis from the mistake catalogue.
+    Image(ImageArgs),
+    /// Grade a whole class: an assignment file and one folder per student.
+    Batch(BatchArgs),
+}
+
+#[derive(clap::Args)]
+struct ImageArgs {
+    /// The exercise's scene.
+    #[arg(long)]
+    scene: PathBuf,
+    /// The student's image (PNG, decoded with --encoding).
+    submission: PathBuf,
+    /// How the PNG is decoded [default: the scene's `[render] encoding`].
+    #[arg(long, value_enum)]
+    encoding: Option<super::diff::EncodingArg>,
+    /// Per-pixel failure threshold on the largest channel error, linear [default: a correct f32
+    /// renderer's rounding: 1.98e-3 for linear PNGs, 4.47e-3 for sRGB].
+    #[arg(long)]
+    fail: Option<f64>,
+    /// Percent of pixels allowed to fail.
+    #[arg(long, default_value_t = 0.0)]
+    failpercent: f64,
+    /// Any pixel error above this fails the image.
+    #[arg(long)]
+    hardfail: Option<f64>,
+    /// Number of failed pixels always allowed.
+    #[arg(long, default_value_t = 0)]
+    allowfailures: usize,
+    /// Edge tolerance radius in pixels (0 = strict).
+    #[arg(long, default_value_t = phong_oracle::tolerance::GRADE_EDGE_TOLERANCE_PX)]
+    edge_tolerance: u32,
+    /// Points of the task (the score is all of them on a pass, none on a fail).
+    #[arg(long, default_value_t = 1.0)]
+    points: f64,
+    #[arg(long)]
+    json: bool,
+    /// Also write a Gradescope results.json here (also when the submission cannot be read).
+    #[arg(long)]
+    gradescope: Option<PathBuf>,
+    /// Also write a self-contained HTML report here (images embedded).
+    #[arg(long)]
+    html: Option<PathBuf>,
+    /// Also write the difference heat map (sRGB PNG) here.
+    #[arg(long)]
+    heatmap: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct BatchArgs {
+    /// The assignment file (TOML: tasks with scene, kind, file, points, thresholds).
+    assignment: PathBuf,
+    /// One folder per student, each holding the files the tasks name.
+    submissions: PathBuf,
+    /// Where results.json per student, gradebook.csv and the HTML reports go (created).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -44,6 +107,8 @@ struct NumbersArgs {
 pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     match a.what {
         What::Numbers(n) => numbers_cmd(n),
+        What::Image(i) => image_cmd(i),
+        What::Batch(b) => batch_cmd(b),
     }
 }
 
@@ -167,4 +232,122 @@ fn numbers_html(a: &NumbersArgs, g: &numbers::NumbersGrade) -> String {
         mistake = esc(g.diagnosis.mistake.as_deref().unwrap_or("none")),
         expl = esc(&g.diagnosis.explanation),
     )
+}
+
+fn image_cmd(a: ImageArgs) -> anyhow::Result<Outcome> {
+    let thresholds = ImageThresholds {
+        fail: a.fail,
+        fail_percent: a.failpercent,
+        hard_fail: a.hardfail.unwrap_or(f64::INFINITY),
+        allow_failures: a.allowfailures,
+        edge_tolerance: a.edge_tolerance,
+    };
+    if !(a.points.is_finite() && a.points >= 0.0) {
+        bail!("--points {} must be a finite number >= 0", a.points);
+    }
+    // Check the output paths' folders first, so a bad command fails before any work.
+    for p in [&a.gradescope, &a.html, &a.heatmap].into_iter().flatten() {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(d) = dir
+            && !d.is_dir()
+        {
+            bail!("{}: the folder {} does not exist", p.display(), d.display());
+        }
+    }
+    if let Some(h) = &a.heatmap {
+        phong_oracle::image_io::Format::of(h)?;
+    }
+    let scene = scene::load_scene(&a.scene)?;
+    let task = batch::image_task(
+        "image",
+        scene,
+        a.encoding.map(Into::into),
+        thresholds,
+        a.points,
+        &a.submission,
+    );
+    let o = batch::grade_task(&task, &a.submission);
+    if let Some(path) = &a.gradescope {
+        let r = Results::from_tests(vec![o.gradescope()], o.error.clone().unwrap_or_default());
+        write_atomic(path, &serde_json::to_string_pretty(&r)?)?;
+    }
+    if let Some(e) = &o.error {
+        bail!("{e}");
+    }
+    if let Some(path) = &a.html {
+        let title = format!("{}: {}", a.submission.display(), a.scene.display());
+        let page = html::student_page(&title, &[o.view(batch::inline_figures(&task, &o))], None);
+        write_atomic(path, &page)?;
+    }
+    if let (Some(path), Some((map, _))) = (&a.heatmap, &o.images.heatmap) {
+        phong_oracle::compare::heatmap::write(path, map)?;
+    }
+    if a.json {
+        let mut j = o.json.clone();
+        j["submission"] = a.submission.display().to_string().into();
+        j["scene"] = a.scene.display().to_string().into();
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!("{}", o.output);
+    }
+    Ok(if o.pass { Outcome::Pass } else { Outcome::Fail })
+}
+
+fn batch_cmd(a: BatchArgs) -> anyhow::Result<Outcome> {
+    if !a.submissions.is_dir() {
+        bail!(
+            "{}: not a folder of student folders",
+            a.submissions.display()
+        );
+    }
+    let (assignment, tasks) = batch::prepare(&a.assignment)?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create the output folder {}", a.out.display()))?;
+    let summary = batch::run(&assignment, &tasks, &a.submissions, &a.out, !a.json)?;
+    if a.json {
+        let students: Vec<serde_json::Value> = summary
+            .students
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "student": s.student, "score": s.score, "max_score": s.max_score,
+                    "pass": s.tasks.iter().all(|t| t.1), "notes": s.notes,
+                })
+            })
+            .collect();
+        let j = serde_json::json!({
+            "assignment": assignment.name,
+            "students": students,
+            "ignored": summary.ignored,
+            "out": a.out.display().to_string(),
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!(
+            "{}: {} students graded on {} tasks -> {}",
+            assignment.name,
+            summary.students.len(),
+            tasks.len(),
+            a.out.display()
+        );
+        for s in &summary.students {
+            println!(
+                "  {:<20} {:>7} / {:<7} {}",
+                s.student,
+                (s.score * 100.0).round() / 100.0,
+                (s.max_score * 100.0).round() / 100.0,
+                s.notes.join("; ")
+            );
+        }
+        if !summary.ignored.is_empty() {
+            println!("  (ignored, not folders: {})", summary.ignored.join(", "));
+        }
+        println!(
+            "  gradebook {}, reports {}",
+            a.out.join("gradebook.csv").display(),
+            a.out.join("index.html").display()
+        );
+    }
+    // The batch itself succeeded: every student has results, whatever their grades.
+    Ok(Outcome::Pass)
 }

@@ -65,7 +65,10 @@ const EXCLUSIVE: [&[Deviation]; 3] = [
         Deviation::ShadingGouraud,
         Deviation::ShadingPhong,
     ],
-    &[Deviation::BlinnInsteadOfPhong, Deviation::PhongInsteadOfBlinn],
+    &[
+        Deviation::BlinnInsteadOfPhong,
+        Deviation::PhongInsteadOfBlinn,
+    ],
     &[Deviation::SrgbMissing, Deviation::SrgbTwice],
 ];
 
@@ -75,7 +78,9 @@ fn exclusive(a: Deviation, b: Deviation) -> bool {
 
 /// `d` without its encoding-level deviations: what the renderer is asked for.
 fn render_part(d: Deviations) -> Deviations {
-    d.iter().filter(|x| !ENCODING_DEVIATIONS.contains(x)).collect()
+    d.iter()
+        .filter(|x| !ENCODING_DEVIATIONS.contains(x))
+        .collect()
 }
 
 /// The `+`-joined IDs of a deviation set, in catalogue order.
@@ -255,9 +260,8 @@ impl SceneRenders {
 
     /// The codes a student making the mistakes `d` writes.
     pub fn codes(&self, d: Deviations) -> Arc<Codes> {
-        self.codes.get(d, || {
-            Codes::encode(&self.linear(d), self.encoding, d)
-        })
+        self.codes
+            .get(d, || Codes::encode(&self.linear(d), self.encoding, d))
     }
 
     /// The distinct single-mistake candidates (rendered in parallel on first use).
@@ -369,7 +373,9 @@ impl SceneRenders {
         candidates.sort_by(|a, b| a.distance.total_cmp(&b.distance));
 
         // The best explanation: the closest single, unless a pair is far better still.
-        let best_single = ranked.first().map(|(s, d)| (Deviations::from(s.deviation), *d, s));
+        let best_single = ranked
+            .first()
+            .map(|(s, d)| (Deviations::from(s.deviation), *d, s));
         let best = match (best_single, pairs.first()) {
             (Some(s), Some(&(k, d))) if d <= DIAGNOSIS_FRACTION * s.1 && d < s.1 => {
                 Some((k, d, Vec::new()))
@@ -392,7 +398,10 @@ impl SceneRenders {
         let far_better = d_correct > 0.0 && d_best <= DIAGNOSIS_FRACTION * d_correct;
         let within_noise = d_best <= DIAGNOSIS_NOISE_FLOOR_CODES;
         let (mistake, explanation) = if d_correct == 0.0 {
-            (None, "The submission equals the correct render.".to_string())
+            (
+                None,
+                "The submission equals the correct render.".to_string(),
+            )
         } else if far_better && within_noise {
             let what = key
                 .iter()

@@ -1,8 +1,11 @@
 //! Grading: student images, numeric answers and BSP orders, each with a diagnosis from the
 //! mistake catalogue (SPEC section 10), and reports (JSON, Gradescope, HTML).
 
+pub mod assignment;
+pub mod batch;
 pub mod diagnosis;
 pub mod gradescope;
+pub mod html;
 pub mod image;
 pub mod numbers;
 
