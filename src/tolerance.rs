@@ -180,9 +180,9 @@ pub const DIAGNOSIS_FRACTION: f64 = 0.5;
 /// catalogue) and gets no diagnosis.
 pub const DIAGNOSIS_NOISE_FLOOR_CODES: f64 = 3.0;
 
-/// How many of the best single mistakes are combined in pairs (so at most 5 * 4 / 2 = 10 pair
-/// renders per submission, cached per scene). Not a tolerance: a cost bound. Five covers a
-/// second mistake that ranks low alone because the first one dominates the image.
+/// How many of the closest single mistakes are combined with each other in pairs (5 * 4 / 2 =
+/// 10 renders), besides the closest one with every other (about 20 more); all cached per scene,
+/// so a class shares them. Not a tolerance: a cost bound.
 pub const DIAGNOSIS_PAIR_POOL: usize = 5;
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------

@@ -15,9 +15,11 @@
 //! The derivations are with the constants. Candidates that render identically (in codes) to the
 //! correct image are skipped and listed; candidates that render identically to each other are one
 //! candidate, named by the first in catalogue order, with the others listed as aliases (nothing in
-//! the image could tell them apart). After the single mistakes, the [`DIAGNOSIS_PAIR_POOL`]
-//! closest ones are combined in pairs (mutually exclusive ones, such as two shading modes, are
-//! not paired); a pair replaces the best single only if it is far better by the same factor.
+//! the image could tell them apart). After the single mistakes come pairs of the likeliest: the
+//! [`DIAGNOSIS_PAIR_POOL`] closest singles with each other, and the closest single with every
+//! other one (its partner may rank low alone when the first mistake dominates the image or the
+//! two partly cancel). Mutually exclusive ones, such as two shading modes, are not paired. A pair
+//! replaces the best single only if it is far better by the same factor.
 //!
 //! **Encoding-level mistakes** (`srgb_missing`, `srgb_twice`) are image transforms of the linear
 //! render as the grader decodes it: with an sRGB task a student who forgot the curve writes
@@ -338,14 +340,20 @@ impl SceneRenders {
             .take(DIAGNOSIS_PAIR_POOL)
             .map(|r| r.0)
             .collect();
-        let mut pair_keys = Vec::new();
-        for (i, a) in pool.iter().enumerate() {
-            for b in &pool[i + 1..] {
-                if !exclusive(a.deviation, b.deviation) {
-                    pair_keys.push((a, b));
-                }
+        let mut pair_keys: Vec<(&Single, &Single)> = Vec::new();
+        for (i, &a) in pool.iter().enumerate() {
+            for &b in &pool[i + 1..] {
+                pair_keys.push((a, b));
             }
         }
+        // The closest single with every other one: its partner may rank low alone, because the
+        // first mistake dominates the image (or the two partly cancel).
+        if let Some(&(a, _)) = ranked.first() {
+            for &(b, _) in ranked.iter().skip(pool.len()) {
+                pair_keys.push((a, b));
+            }
+        }
+        pair_keys.retain(|(a, b)| !exclusive(a.deviation, b.deviation));
         let mut pairs: Vec<(Deviations, f64)> = pair_keys
             .par_iter()
             .filter_map(|(a, b)| {
