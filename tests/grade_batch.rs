@@ -392,3 +392,39 @@ fn a_bad_assignment_stops_the_batch_before_any_student() {
     };
     assert!(e.contains("nope.toml"), "{e}");
 }
+
+/// The reports open in headless Chromium and every image loads; a report with a deleted image
+/// is caught. Needs chromium (`apt-get install -y chromium`) and a release build:
+/// `cargo build --release && cargo test --test grade_batch -- --ignored chromium`.
+#[test]
+#[ignore]
+fn html_report_opens_in_chromium_and_every_image_loads() {
+    let g = grade_class();
+    let script = root().join("scripts/check_report_chromium.sh");
+    let run = || {
+        std::process::Command::new("bash")
+            .arg(&script)
+            .arg(g.out.path())
+            .output()
+            .unwrap()
+    };
+    let o = run();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(text.contains("PASS"), "{text}");
+    assert!(g.out.path().join("screenshots/bob_report.png").is_file());
+    // The deliberately broken report: one image gone.
+    std::fs::remove_file(g.out.path().join("bob/sphere.heatmap.png")).unwrap();
+    let o = run();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("BROKEN bob/report.html sphere.heatmap.png"),
+        "{text}"
+    );
+}

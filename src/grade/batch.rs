@@ -35,6 +35,10 @@ use serde_json::{Value, json};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+/// The smallest top of a heat map's scale, in multiples of the task's `fail` threshold (a
+/// display choice, not a tolerance).
+pub const HEATMAP_MIN_SCALE_FAILS: f64 = 8.0;
+
 /// What does not depend on the submission, per task.
 pub enum Prepared {
     Image(SceneRenders, super::image::ImageThresholds),
@@ -306,7 +310,13 @@ fn image_outcome(t: &Task, renders: &SceneRenders, img: &Image, g: &ImageGrade) 
         ),
     ];
     let reference = renders.reference();
-    let hm = heatmap(&reference, img, &Default::default(), None).ok();
+    // The heat map's scale: the largest error, but at least HEATMAP_MIN_SCALE_FAILS times the
+    // failure threshold, so a passing image's rounding stays near black instead of being
+    // stretched over the whole colour map.
+    let scale = r.max.value.max(HEATMAP_MIN_SCALE_FAILS * r.fail);
+    let hm = (scale > 0.0)
+        .then(|| heatmap(&reference, img, &Default::default(), Some(scale)).ok())
+        .flatten();
     let diagnosis = g
         .diagnosis
         .deviations
@@ -464,6 +474,18 @@ fn grade_student(
                         ),
                     )
                 })
+        })
+        .collect();
+    // Messages name files relative to the submissions folder ("alice/sphere.png").
+    let base = folder.parent().map(|p| format!("{}/", p.display()));
+    let outcomes: Vec<TaskOutcome> = outcomes
+        .into_iter()
+        .map(|mut o| {
+            if let Some(b) = &base {
+                o.output = o.output.replace(b.as_str(), "");
+                o.error = o.error.map(|e| e.replace(b.as_str(), ""));
+            }
+            o
         })
         .collect();
     let mut views = Vec::new();

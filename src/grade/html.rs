@@ -86,7 +86,7 @@ fn img(f: &Figure) -> String {
 
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:24px;max-width:1500px}\
     table{border-collapse:collapse;margin:8px 0} td,th{border:1px solid #ccc;padding:3px 8px;font-size:13px}\
-    .pass{color:#070} .fail{color:#b00;font-weight:bold} tr.fail td{background:#fee}\
+    .pass{color:#070} .fail{color:#b00;font-weight:bold} tr.failed td{background:#fee}\
     figure{display:inline-block;margin:4px 8px;text-align:center;vertical-align:top} figcaption{font-size:12px}\
     section{border-top:1px solid #ddd;margin-top:16px} pre{white-space:pre-wrap;background:#f6f6f6;padding:8px}";
 
@@ -193,7 +193,7 @@ pub fn index_page(title: &str, task_names: &[String], rows: &[IndexRow]) -> Stri
         let all = r.tasks.iter().all(|t| t.1);
         body += &format!(
             "<tr class=\"{}\"><td><a href=\"{}\">{}</a></td>",
-            if all { "pass" } else { "fail" },
+            if all { "passed" } else { "failed" },
             escape(&r.link),
             escape(&r.student)
         );
