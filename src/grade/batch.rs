@@ -41,7 +41,7 @@ pub const HEATMAP_MIN_SCALE_FAILS: f64 = 8.0;
 
 /// What does not depend on the submission, per task.
 pub enum Prepared {
-    Image(SceneRenders, super::image::ImageThresholds),
+    Image(Box<SceneRenders>, super::image::ImageThresholds),
     Numbers(Box<Scene>, Site),
 }
 
@@ -80,7 +80,7 @@ impl PreparedTask {
                 let enc = encoding.unwrap_or(s.render.encoding);
                 let r = SceneRenders::new(s, enc);
                 r.singles();
-                Prepared::Image(r, *thresholds)
+                Prepared::Image(Box::new(r), *thresholds)
             }
             TaskKind::Numbers { point: p } => {
                 let s = scene::load_scene(&task.scene)?;
@@ -670,6 +670,6 @@ pub fn image_task(
     };
     PreparedTask {
         task,
-        prepared: Prepared::Image(SceneRenders::new(scene, enc), thresholds),
+        prepared: Prepared::Image(Box::new(SceneRenders::new(scene, enc)), thresholds),
     }
 }

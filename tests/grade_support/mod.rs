@@ -49,9 +49,9 @@ pub fn block_noise(c: &Codes, seed: u64) -> Codes {
     for y in 0..h {
         for x in 0..w {
             let b = blocks[(y / 8) * bw + x / 8];
-            for ch in 0..3 {
+            for (ch, off) in b.iter().enumerate() {
                 let i = 3 * (y * w + x) + ch;
-                out.rgb[i] = add(c.rgb[i], b[ch] + r.offset(1));
+                out.rgb[i] = add(c.rgb[i], off + r.offset(1));
             }
         }
     }
@@ -74,7 +74,7 @@ pub fn edge_shift(c: &Codes, seed: u64) -> (Codes, usize) {
         for x in 1..w - 2 {
             let edge = !within(px(x, y), px(x + 1, y), 16);
             let step = px(x - 1, y) == px(x, y) && px(x + 1, y) == px(x + 2, y);
-            if edge && step && r.next() % 2 == 0 {
+            if edge && step && r.next().is_multiple_of(2) {
                 let i = 3 * (y * w + x);
                 out.rgb[i..i + 3].copy_from_slice(px(x + 1, y));
                 changed += 1;
