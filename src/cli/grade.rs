@@ -4,6 +4,7 @@ use super::{Outcome, args};
 use anyhow::{Context, bail};
 use glam::DVec3;
 use phong_oracle::grade::batch;
+use phong_oracle::grade::bsp::BspExercise;
 use phong_oracle::grade::gradescope::{Results, Test};
 use phong_oracle::grade::html;
 use phong_oracle::grade::image::ImageThresholds;
@@ -24,8 +25,31 @@ enum What {
     Numbers(NumbersArgs),
     /// Grade a rendered image against the reference, with a diagnosis from the mistake catalogue.
     Image(ImageArgs),
+    /// Grade a back-to-front BSP order for an eye against the tree's DrawTree traversal.
+    Bsp(BspArgs),
     /// Grade a whole class: an assignment file and one folder per student.
     Batch(BatchArgs),
+}
+
+#[derive(clap::Args)]
+struct BspArgs {
+    /// The exercise: a 2D segment file (eye X,Y) or a 3D scene (eye X,Y,Z).
+    scene: PathBuf,
+    /// The eye position.
+    #[arg(long, allow_hyphen_values = true)]
+    eye: String,
+    /// The student's order, back to front: fragment names separated by spaces or commas
+    /// ("1 3b 4b 5b 0 2 5ff 3f 4f 5fb").
+    #[arg(long, allow_hyphen_values = true)]
+    order: String,
+    #[arg(long)]
+    json: bool,
+    /// Also write a Gradescope results.json here.
+    #[arg(long)]
+    gradescope: Option<PathBuf>,
+    /// Also write an HTML report here.
+    #[arg(long)]
+    html: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -108,6 +132,7 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     match a.what {
         What::Numbers(n) => numbers_cmd(n),
         What::Image(i) => image_cmd(i),
+        What::Bsp(b) => bsp_cmd(b),
         What::Batch(b) => batch_cmd(b),
     }
 }
@@ -350,4 +375,49 @@ fn batch_cmd(a: BatchArgs) -> anyhow::Result<Outcome> {
     }
     // The batch itself succeeded: every student has results, whatever their grades.
     Ok(Outcome::Pass)
+}
+
+fn bsp_cmd(a: BspArgs) -> anyhow::Result<Outcome> {
+    let eye: Vec<f64> = a
+        .eye
+        .split(',')
+        .map(|p| match p.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(anyhow::anyhow!("--eye: \"{}\" is not a finite number", p.trim())),
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let ex = BspExercise::load(&a.scene, &eye)?;
+    let g = ex.grade(&a.order);
+    let output = format!(
+        "given:    {}\nexpected: {}\n{}",
+        g.given.join(" "),
+        g.expected.join(" "),
+        g.explanation
+    );
+    if let Some(path) = &a.gradescope {
+        let r = Results::from_tests(vec![Test::new("bsp", g.score, g.max_score, &output)], "");
+        write_atomic(path, &serde_json::to_string_pretty(&r)?)?;
+    }
+    if let Some(path) = &a.html {
+        let view = html::TaskView {
+            name: "bsp".into(),
+            kind: "bsp".into(),
+            score: g.score,
+            max_score: g.max_score,
+            pass: g.pass,
+            output: output.clone(),
+            metrics: vec![("eye".into(), a.eye.clone()), ("verdict".into(), format!("{:?}", g.verdict))],
+            mistake: g.diagnosis.mistake.clone(),
+            figures: Vec::new(),
+            candidates: Vec::new(),
+        };
+        let title = format!("BSP order: {}", a.scene.display());
+        write_atomic(path, &html::student_page(&title, &[view], None))?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&g)?);
+    } else {
+        println!("{}\n{}", if g.pass { "PASS" } else { "FAIL" }, output);
+    }
+    Ok(if g.pass { Outcome::Pass } else { Outcome::Fail })
 }

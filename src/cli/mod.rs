@@ -3,6 +3,7 @@
 
 mod args;
 mod bench;
+mod bsp;
 mod diff;
 mod eval;
 mod grade;
@@ -27,6 +28,8 @@ struct Cli {
 enum Command {
     /// Per-channel illumination breakdown at one point: ambient, per-light diffuse and specular, total.
     Eval(eval::Args),
+    /// BSP tree of a scene or 2D segment exercise and its back-to-front order for one eye.
+    Bsp(bsp::Args),
     /// Grade student work: numeric answers, images, BSP orders, whole classes.
     Grade(grade::Args),
     /// Compare two images (EXR/PNG): error statistics, FLIP, edge tolerance, Z-test; idiff-style gates.
@@ -50,6 +53,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(a) => eval::run(a),
+        Command::Bsp(a) => bsp::run(a),
         Command::Grade(a) => grade::run(a),
         Command::Diff(a) => diff::run(a),
         Command::Render(a) => render::run(a),

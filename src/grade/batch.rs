@@ -20,6 +20,7 @@
 //! cached: students with the same pair of mistakes share them) and the report's PNG files.
 
 use super::assignment::{Assignment, Task, TaskKind};
+use super::bsp::{BspExercise, BspGrade};
 use super::diagnosis::{Codes, SceneRenders};
 use super::gradescope::{Results, Test};
 use super::html::{self, Figure, ImgSrc, IndexRow, TaskView};
@@ -43,6 +44,7 @@ pub const HEATMAP_MIN_SCALE_FAILS: f64 = 8.0;
 pub enum Prepared {
     Image(Box<SceneRenders>, super::image::ImageThresholds),
     Numbers(Box<Scene>, Site),
+    Bsp(Box<BspExercise>),
 }
 
 /// A task with its prepared grader.
@@ -106,16 +108,7 @@ impl PreparedTask {
                 };
                 Prepared::Numbers(Box::new(s), site)
             }
-            // TEMPORARY until the BSP module lands on main (branch `bsp`).
-            TaskKind::Bsp { .. } => {
-                return Err(SceneError::new(
-                    &task.scene,
-                    Some(task.line),
-                    Some("kind"),
-                    "bsp tasks: pending",
-                )
-                .into());
-            }
+            TaskKind::Bsp { eye } => Prepared::Bsp(Box::new(BspExercise::load(&task.scene, eye)?)),
         };
         Ok(PreparedTask { task, prepared })
     }
@@ -274,6 +267,31 @@ pub fn grade_task(p: &PreparedTask, file: &Path) -> TaskOutcome {
                 images: TaskImages::default(),
             }
         }
+        Prepared::Bsp(ex) => match std::fs::read_to_string(file) {
+            Ok(text) => bsp_outcome(t, &ex.grade(&text)),
+            Err(e) => TaskOutcome::failed(t, format!("{}: cannot read: {e}", file.display())),
+        },
+    }
+}
+
+fn bsp_outcome(t: &Task, g: &BspGrade) -> TaskOutcome {
+    let score = if g.pass { t.points } else { 0.0 };
+    let mut json = serde_json::to_value(g).unwrap_or(Value::Null);
+    json["score"] = json!(score);
+    json["max_score"] = json!(t.points);
+    TaskOutcome {
+        task: t.name.clone(),
+        kind: "bsp",
+        score,
+        max_score: t.points,
+        pass: g.pass,
+        error: None,
+        output: format!("given:    {}\n{}", g.given.join(" "), g.explanation),
+        json,
+        mistake: g.diagnosis.mistake.clone(),
+        metrics: Vec::new(),
+        candidates: Vec::new(),
+        images: TaskImages::default(),
     }
 }
 

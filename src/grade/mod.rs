@@ -3,6 +3,7 @@
 
 pub mod assignment;
 pub mod batch;
+pub mod bsp;
 pub mod diagnosis;
 pub mod gradescope;
 pub mod html;
