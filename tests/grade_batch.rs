@@ -202,7 +202,7 @@ fn batch_grades_the_fixture_class() {
 
     // alice: everything right.
     let alice = results(&g, "alice");
-    assert_eq!(alice["score"].as_f64(), Some(20.0), "{alice}");
+    assert_eq!(alice["score"].as_f64(), Some(22.0), "{alice}");
     // bob: the L.V slip in the image and in his numbers.
     let bob = results(&g, "bob");
     let sphere = test_of(&bob, "sphere");
@@ -261,6 +261,18 @@ fn batch_grades_the_fixture_class() {
         "{erin}"
     );
 
+    // BSP orders: front to back, a valid painter's order that is not the tree's, unsplit names.
+    for (who, words) in [
+        ("bob", "drawn front to back"),
+        ("carol", "valid painter's order"),
+        ("heidi", "not fragments of the tree: 3 4 5"),
+    ] {
+        let t = test_of(&results(&g, who), "bsp").clone();
+        assert_eq!(t["score"].as_f64(), Some(0.0), "{who}: {t}");
+        assert!(t["output"].as_str().unwrap().contains(words), "{who}: {t}");
+    }
+    assert_eq!(test_of(&results(&g, "dave"), "bsp")["status"], "passed");
+
     // The bad submissions: zero with a clear message naming the file.
     for (who, task, words) in [
         ("frank", "sphere", &["sphere.png", "missing"][..]),
@@ -297,20 +309,20 @@ fn gradebook_has_every_student_and_task() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("student,sphere,cube,tutorial,total,max_score,notes")
+        Some("student,sphere,cube,tutorial,bsp,total,max_score,notes")
     );
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.splitn(7, ',').collect()).collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.splitn(8, ',').collect()).collect();
     assert_eq!(rows.len(), g.summary.students.len());
     for (row, s) in rows.iter().zip(&g.summary.students) {
         assert_eq!(row[0], s.student);
-        assert_eq!(row[5], "20", "{row:?}");
-        let parts: f64 = row[1..4].iter().map(|v| v.parse::<f64>().unwrap()).sum();
-        assert_eq!(row[4].parse::<f64>().unwrap(), parts, "{row:?}");
+        assert_eq!(row[6], "22", "{row:?}");
+        let parts: f64 = row[1..5].iter().map(|v| v.parse::<f64>().unwrap()).sum();
+        assert_eq!(row[5].parse::<f64>().unwrap(), parts, "{row:?}");
     }
     let alice = rows.iter().find(|r| r[0] == "alice").unwrap();
-    assert_eq!(alice[4], "20");
+    assert_eq!(alice[5], "22");
     let frank = rows.iter().find(|r| r[0] == "frank").unwrap();
-    assert!(frank[6].contains("missing"), "{frank:?}");
+    assert!(frank[7].contains("missing"), "{frank:?}");
 }
 
 /// Every `src="..."` and `href="..."` of a page that is not a data URI or an anchor.

@@ -32,7 +32,11 @@ fn the_hand_derived_orders_pass() {
         assert_eq!((g.score, g.max_score), (1.0, 1.0));
         assert_eq!(g.diagnosis.mistake, None);
         // Commas and extra spaces are fine.
-        assert!(ex(eye).grade(&format!("  {} ", order.replace(' ', ", "))).pass);
+        assert!(
+            ex(eye)
+                .grade(&format!("  {} ", order.replace(' ', ", ")))
+                .pass
+        );
     }
 }
 
@@ -47,14 +51,25 @@ fn a_wrong_order_names_the_position_the_plane_and_the_eye_side() {
     assert!(!g.pass);
     assert_eq!(g.verdict, Verdict::Wrong);
     let w = g.first_wrong.as_ref().unwrap();
-    assert_eq!((w.position, w.expected.as_str(), w.given.as_str()), (7, "5ff", "4f"));
+    assert_eq!(
+        (w.position, w.expected.as_str(), w.given.as_str()),
+        (7, "5ff", "4f")
+    );
     assert_eq!((w.node.as_str(), w.eye_side), ("3f", "back"));
     // Signed distance from x = 4 with normal (-1, 0): -(8) + 4 = -4.
     assert!((w.eye_distance + 4.0).abs() < 1e-12, "{}", w.eye_distance);
     assert_eq!(g.occlusion, Some(("5fb".to_string(), "3f".to_string())));
     assert_eq!(g.diagnosis.mistake.as_deref(), Some("eye_side_wrong"));
-    for words in ["Position 7 should be 5ff, not 4f", "behind the plane of 3f", "5fb hides part of 3f"] {
-        assert!(g.explanation.contains(words), "{words:?}: {}", g.explanation);
+    for words in [
+        "Position 7 should be 5ff, not 4f",
+        "behind the plane of 3f",
+        "5fb hides part of 3f",
+    ] {
+        assert!(
+            g.explanation.contains(words),
+            "{words:?}: {}",
+            g.explanation
+        );
     }
 }
 
@@ -68,8 +83,15 @@ fn a_valid_painters_order_that_is_not_the_trees_is_reported_as_such() {
     assert_eq!(g.score, 0.0);
     assert_eq!(g.verdict, Verdict::ValidPainterOrder);
     assert_eq!(g.first_wrong.as_ref().unwrap().position, 7);
-    assert_eq!(g.diagnosis.mistake.as_deref(), Some("valid_painter_order_not_tree"));
-    assert!(g.explanation.contains("valid painter's order"), "{}", g.explanation);
+    assert_eq!(
+        g.diagnosis.mistake.as_deref(),
+        Some("valid_painter_order_not_tree")
+    );
+    assert!(
+        g.explanation.contains("valid painter's order"),
+        "{}",
+        g.explanation
+    );
 }
 
 #[test]
@@ -78,7 +100,10 @@ fn the_eye_on_a_plane_taking_the_first_branch_is_recognised() {
     // 3b: ... 0 5b 4b 3b 1 instead of 0 3b 5b 4b 1 (3b has no front subtree).
     let g = ex(E4.0).grade("2 5ff 3f 5fb 4f 0 5b 4b 3b 1");
     assert!(!g.pass);
-    assert_eq!(g.diagnosis.mistake.as_deref(), Some("eye_on_plane_first_branch"));
+    assert_eq!(
+        g.diagnosis.mistake.as_deref(),
+        Some("eye_on_plane_first_branch")
+    );
     let w = g.first_wrong.unwrap();
     assert_eq!((w.position, w.node.as_str(), w.eye_side), (7, "3b", "on"));
 }
@@ -97,7 +122,12 @@ fn invalid_names_are_listed() {
     // Unsplit 3, 5f twice, 5fb missing.
     let g = ex(E1.0).grade("1 3 4b 5b 0 2 5ff 3f 4f 5ff");
     assert_eq!(g.verdict, Verdict::InvalidNames);
-    for w in ["not fragments of the tree: 3", "given more than once: 5ff", "missing: 3b 5fb", "5 -> 5f and 5b"] {
+    for w in [
+        "not fragments of the tree: 3",
+        "given more than once: 5ff",
+        "missing: 3b 5fb",
+        "5 -> 5f and 5b",
+    ] {
         assert!(g.explanation.contains(w), "{w:?}: {}", g.explanation);
     }
     assert!(!ex(E1.0).grade("").pass);
@@ -105,8 +135,13 @@ fn invalid_names_are_listed() {
 
 #[test]
 fn the_wrong_eye_dimension_is_an_error_naming_the_file() {
-    let e = BspExercise::load(&exercise_path(), &[1.0, 2.0, 3.0]).err().unwrap();
-    assert!(e.to_string().contains("bsp_exercise.toml") && e.to_string().contains("X,Y"), "{e}");
+    let e = BspExercise::load(&exercise_path(), &[1.0, 2.0, 3.0])
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string().contains("bsp_exercise.toml") && e.to_string().contains("X,Y"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -133,7 +168,14 @@ fn occlusion_test_agrees_with_brute_force_ray_casting() {
     let s = load_segments(&exercise_path()).unwrap();
     let tree = Tree::from_segments(&s, BuildOrder::Textbook);
     let n = tree.fragments().len();
-    for eye in [[8.0, 6.0], [2.0, -5.0], [0.0, 2.0], [4.0, -3.0], [-3.0, 9.0], [6.5, 0.5]] {
+    for eye in [
+        [8.0, 6.0],
+        [2.0, -5.0],
+        [0.0, 2.0],
+        [4.0, -3.0],
+        [-3.0, 9.0],
+        [6.5, 0.5],
+    ] {
         let e = DVec2::from_array(eye);
         let mut seen = vec![vec![false; n]; n];
         for k in 0..20_000 {
@@ -161,18 +203,21 @@ fn occlusion_test_agrees_with_brute_force_ray_casting() {
                 }
             }
         }
-        for a in 0..n {
-            for b in 0..n {
+        for (a, row) in seen.iter().enumerate() {
+            for (b, &seen_ab) in row.iter().enumerate() {
                 if a == b {
                     continue;
                 }
                 let h = hides_2d(tree.vertices(a), tree.vertices(b), e);
                 let (na, nb) = (&tree.fragment(a).name, &tree.fragment(b).name);
-                if seen[a][b] {
+                if seen_ab {
                     assert_eq!(h, Some(true), "eye {eye:?}: rays see {na} in front of {nb}");
                 }
                 if h == Some(true) {
-                    assert!(seen[a][b], "eye {eye:?}: {na} hides {nb} but no ray sees it");
+                    assert!(
+                        seen[a][b],
+                        "eye {eye:?}: {na} hides {nb} but no ray sees it"
+                    );
                 }
             }
         }

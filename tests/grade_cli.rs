@@ -258,3 +258,46 @@ fn help_documents_the_subcommands() {
     let o = run(&["grade", "image", "--help"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("--gradescope"));
 }
+
+#[test]
+fn grade_bsp_exit_codes_and_json() {
+    let scene = root().join("fixtures/scenes/bsp_exercise.toml");
+    let ok = run(&[
+        "grade",
+        "bsp",
+        s(&scene),
+        "--eye",
+        "8,6",
+        "--order",
+        "1 3b 4b 5b 0 2 5ff 3f 4f 5fb",
+    ]);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
+    let bad = run(&[
+        "grade",
+        "bsp",
+        s(&scene),
+        "--eye",
+        "8,6",
+        "--order",
+        "1 3b 4b 5b 0 2 4f 5fb 3f 5ff",
+        "--json",
+    ]);
+    assert_eq!(bad.status.code(), Some(1));
+    let j = json(&bad);
+    for k in ["score", "max_score", "pass", "diagnosis"] {
+        assert!(j.get(k).is_some(), "{k}: {j}");
+    }
+    assert_eq!(j["first_wrong"]["position"], 7);
+    assert_eq!(j["first_wrong"]["node"], "3f");
+    assert_eq!(j["first_wrong"]["eye_side"], "back");
+    // A 3D eye for a 2D file, a bad number: exit 2.
+    for eye in ["1,2,3", "1,x"] {
+        let o = run(&["grade", "bsp", s(&scene), "--eye", eye, "--order", "0"]);
+        assert_eq!(o.status.code(), Some(2), "{eye}");
+    }
+}

@@ -383,7 +383,10 @@ fn bsp_cmd(a: BspArgs) -> anyhow::Result<Outcome> {
         .split(',')
         .map(|p| match p.trim().parse::<f64>() {
             Ok(x) if x.is_finite() => Ok(x),
-            _ => Err(anyhow::anyhow!("--eye: \"{}\" is not a finite number", p.trim())),
+            _ => Err(anyhow::anyhow!(
+                "--eye: \"{}\" is not a finite number",
+                p.trim()
+            )),
         })
         .collect::<anyhow::Result<_>>()?;
     let ex = BspExercise::load(&a.scene, &eye)?;
@@ -406,7 +409,10 @@ fn bsp_cmd(a: BspArgs) -> anyhow::Result<Outcome> {
             max_score: g.max_score,
             pass: g.pass,
             output: output.clone(),
-            metrics: vec![("eye".into(), a.eye.clone()), ("verdict".into(), format!("{:?}", g.verdict))],
+            metrics: vec![
+                ("eye".into(), a.eye.clone()),
+                ("verdict".into(), format!("{:?}", g.verdict)),
+            ],
             mistake: g.diagnosis.mistake.clone(),
             figures: Vec::new(),
             candidates: Vec::new(),

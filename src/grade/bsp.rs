@@ -118,7 +118,10 @@ impl BspExercise {
                 path,
                 None,
                 Some("eye"),
-                format!("a 2D segment file needs an eye X,Y, got {} numbers", eye.len()),
+                format!(
+                    "a 2D segment file needs an eye X,Y, got {} numbers",
+                    eye.len()
+                ),
             )),
             (SceneFile::Scene(_), _) => Err(SceneError::new(
                 path,
@@ -177,8 +180,20 @@ pub fn hides_2d(a: &[DVec2], b: &[DVec2], eye: DVec2) -> Option<bool> {
     };
     let (ca, cb) = (cone(a)?, cone(b)?);
     let inside = |d: DVec2, c: (DVec2, DVec2)| cross(c.0, d) >= 0.0 && cross(d, c.1) >= 0.0;
-    let start = if inside(ca.0, cb) { ca.0 } else if inside(cb.0, ca) { cb.0 } else { return None };
-    let end = if inside(ca.1, cb) { ca.1 } else if inside(cb.1, ca) { cb.1 } else { return None };
+    let start = if inside(ca.0, cb) {
+        ca.0
+    } else if inside(cb.0, ca) {
+        cb.0
+    } else {
+        return None;
+    };
+    let end = if inside(ca.1, cb) {
+        ca.1
+    } else if inside(cb.1, ca) {
+        cb.1
+    } else {
+        return None;
+    };
     // The overlap must have positive width (not just a shared end point).
     if cross(start, end) <= GRADE_BSP_ZERO_SINE {
         return None;
@@ -234,38 +249,50 @@ fn grade_order<P: Point>(
         .map(|&f| tree.fragment(f).name.clone())
         .collect();
     let id_of = |name: &str| tree.fragments().iter().position(|f| f.name == name);
-    let done = |verdict: Verdict, first_wrong, occlusion, explanation: String, mistake: Option<&str>| {
-        let pass = verdict == Verdict::Correct;
-        BspGrade {
-            score: if pass { 1.0 } else { 0.0 },
-            max_score: 1.0,
-            pass,
-            verdict,
-            expected: expected.clone(),
-            given: given.clone(),
-            first_wrong,
-            occlusion,
-            diagnosis: Diagnosis {
-                mistake: mistake.map(str::to_owned),
-                explanation: explanation.clone(),
-                candidates: Vec::new(),
-            },
-            explanation,
-        }
-    };
+    let done =
+        |verdict: Verdict, first_wrong, occlusion, explanation: String, mistake: Option<&str>| {
+            let pass = verdict == Verdict::Correct;
+            BspGrade {
+                score: if pass { 1.0 } else { 0.0 },
+                max_score: 1.0,
+                pass,
+                verdict,
+                expected: expected.clone(),
+                given: given.clone(),
+                first_wrong,
+                occlusion,
+                diagnosis: Diagnosis {
+                    mistake: mistake.map(str::to_owned),
+                    explanation: explanation.clone(),
+                    candidates: Vec::new(),
+                },
+                explanation,
+            }
+        };
     if given == expected {
         return done(
             Verdict::Correct,
             None,
             None,
-            format!("Correct: the tree's back-to-front order for this eye ({} fragments).", expected.len()),
+            format!(
+                "Correct: the tree's back-to-front order for this eye ({} fragments).",
+                expected.len()
+            ),
             None,
         );
     }
     // Names: each a fragment, each once, all of them.
-    let unknown: Vec<&str> = given.iter().filter(|g| id_of(g).is_none()).map(String::as_str).collect();
+    let unknown: Vec<&str> = given
+        .iter()
+        .filter(|g| id_of(g).is_none())
+        .map(String::as_str)
+        .collect();
     let mut seen = std::collections::HashSet::new();
-    let twice: Vec<&str> = given.iter().filter(|g| !seen.insert(g.as_str())).map(String::as_str).collect();
+    let twice: Vec<&str> = given
+        .iter()
+        .filter(|g| !seen.insert(g.as_str()))
+        .map(String::as_str)
+        .collect();
     let missing: Vec<&str> = expected
         .iter()
         .filter(|e| !given.contains(e))
@@ -282,7 +309,10 @@ fn grade_order<P: Point>(
         if !missing.is_empty() {
             parts.push(format!("missing: {}", missing.join(" ")));
         }
-        let split = tree.fragments().iter().any(|f| f.name.ends_with(['f', 'b']));
+        let split = tree
+            .fragments()
+            .iter()
+            .any(|f| f.name.ends_with(['f', 'b']));
         let hint = if split {
             " Split polygons are named by their parts (5 -> 5f and 5b, 5f -> 5ff and 5fb)."
         } else {
@@ -313,7 +343,10 @@ fn grade_order<P: Point>(
         .unwrap_or(0);
     let (e, g) = (order[i], id_of(&given[i]).unwrap_or(0));
     let (node_of, parent) = structure(tree);
-    let (pe, pg) = (path_to_root(node_of[e], &parent), path_to_root(node_of[g], &parent));
+    let (pe, pg) = (
+        path_to_root(node_of[e], &parent),
+        path_to_root(node_of[g], &parent),
+    );
     let k = pe.iter().zip(&pg).take_while(|(a, b)| a == b).count();
     let n = pe[k - 1];
     let node = &tree.node(n);
@@ -349,7 +382,10 @@ fn grade_order<P: Point>(
             if s == "node" {
                 format!("{} is node {name} itself", tree.fragment(f).name)
             } else {
-                format!("{} is in the {s} subtree of node {name}", tree.fragment(f).name)
+                format!(
+                    "{} is in the {s} subtree of node {name}",
+                    tree.fragment(f).name
+                )
             }
         };
         format!(
@@ -379,10 +415,18 @@ fn grade_order<P: Point>(
     // (front to back), or one node's side taken the wrong way (the eye on a plane taking the
     // first branch is the same slip at that node).
     let names_of = |o: Vec<FragmentId>| -> Vec<String> {
-        o.into_iter().map(|f| tree.fragment(f).name.clone()).collect()
+        o.into_iter()
+            .map(|f| tree.fragment(f).name.clone())
+            .collect()
     };
     let sides = tree.eye_sides(eye);
-    let flip = |s: Side| if s == Side::Front { Side::Back } else { Side::Front };
+    let flip = |s: Side| {
+        if s == Side::Front {
+            Side::Back
+        } else {
+            Side::Front
+        }
+    };
     let mut slip: Option<(String, String)> = None;
     if given.iter().rev().eq(expected.iter()) {
         slip = Some((
@@ -411,7 +455,11 @@ fn grade_order<P: Point>(
                         format!(
                             "The order is the traversal with the eye's side of node {nm}'s plane \
                              taken the wrong way (the eye is {} it).",
-                            if sd == Side::Front { "in front of" } else { "behind" }
+                            if sd == Side::Front {
+                                "in front of"
+                            } else {
+                                "behind"
+                            }
                         ),
                     )
                 });
@@ -427,7 +475,8 @@ fn grade_order<P: Point>(
         'outer: for (a_i, &a) in ids.iter().enumerate() {
             for &b in &ids[a_i + 1..] {
                 if hides(a, b) == Some(true) {
-                    violation = Some((tree.fragment(a).name.clone(), tree.fragment(b).name.clone()));
+                    violation =
+                        Some((tree.fragment(a).name.clone(), tree.fragment(b).name.clone()));
                     break 'outer;
                 }
             }
@@ -464,9 +513,11 @@ fn grade_order<P: Point>(
             Verdict::Wrong,
             Some(first_wrong),
             None,
-            format!("{where_}{slip_text} The tree's order: {}.", expected.join(" ")),
+            format!(
+                "{where_}{slip_text} The tree's order: {}.",
+                expected.join(" ")
+            ),
             slip_id,
         ),
     }
 }
-

@@ -38,7 +38,24 @@ scene = "../scenes/tutorial7.toml"
 point = [0.333, 1, 1]
 file = "answers.toml"
 points = 4
+
+[[task]]
+name = "bsp"
+kind = "bsp"
+scene = "../scenes/bsp_exercise.toml"
+eye = [8, 6]
+file = "bsp.txt"
+points = 2
 "#;
+
+/// Orders for the bsp task (eye (8, 6); derived by hand in fixtures/scenes/bsp_exercise.toml).
+pub const BSP_CORRECT: &str = "1 3b 4b 5b 0 2 5ff 3f 4f 5fb\n";
+/// Front to back.
+pub const BSP_REVERSED: &str = "5fb 4f 3f 5ff 2 0 5b 4b 3b 1\n";
+/// A valid painter's order, not the tree's (3f and 5ff do not overlap from the eye).
+pub const BSP_PAINTER: &str = "1 3b 4b 5b 0 2 3f 5ff 4f 5fb\n";
+/// Unsplit names.
+pub const BSP_UNSPLIT: &str = "1 3 4 5 0 2\n";
 
 pub const CORRECT_ANSWERS: &str =
     "ambient = 0.07\ndiffuse = 0.444\nspecular = 0.128\ntotal = 0.642\n";
@@ -156,5 +173,12 @@ pub fn generate(root: &Path, dir: &Path) {
         if let Some(a) = answers {
             std::fs::write(sd.join("answers.toml"), a).unwrap();
         }
+        let bsp = match name {
+            "bob" => BSP_REVERSED,
+            "carol" => BSP_PAINTER,
+            "heidi" => BSP_UNSPLIT,
+            _ => BSP_CORRECT,
+        };
+        std::fs::write(sd.join("bsp.txt"), bsp).unwrap();
     }
 }
