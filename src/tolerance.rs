@@ -118,6 +118,140 @@ pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
 
 // ---- fast path --------------------------------------------------------------------------------
 
+/// Relative error of the fast path's vectorised `max(0, x)^n = exp2(n log2 x)` (`fast::simd`), as
+/// a function of y = n log2 x, in units of U32.
+///
+/// Derivation. log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
+/// round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the factor log2(e) 3u:
+/// 8u relative on log2 m, whose magnitude is <= |log2 x|; adding the exponent rounds once more:
+/// |d log2 x| <= 9u |log2 x| + 1.1e-9 (series truncation t^11 / 11 with |t| <= 0.1716, times
+/// log2 e). y = n log2 x rounds once: |dy| <= 10u |y| + 1.1e-9 n. exp2: y - round(y) is exact,
+/// g = f ln 2 rounds twice, the degree-7 Horner polynomial (7 mul + 7 add, value in [0.7, 1.42])
+/// 8u, truncation 5e-9 < 0.1u, scaling by 2^k exact: 10u. An error dy in y is a relative error
+/// ln 2 dy in 2^y. Total: 10u + ln 2 (10u |y| + 1.1e-9 n), doubled for second-order terms and
+/// margin.
+pub fn fast_pow_rel(y_abs: f64, n: f64) -> f64 {
+    2.0 * (10.0 * U32 + std::f64::consts::LN_2 * (10.0 * U32 * y_abs + 1.1e-9 * n))
+}
+
+/// Absolute error bound of the fast `max(0, x)^n` for an exact value `want` = x^n: the relative
+/// bound of [`fast_pow_rel`] at y = log2(want), plus 2^-125 for results the fast path flushes to
+/// zero (y < -126) or that go subnormal in the final scaling. Units: the power's own (<= 1).
+pub fn fast_pow_abs(want: f64, n: f64) -> f64 {
+    let y = if want > 0.0 { want.log2().abs() } else { 0.0 };
+    want * fast_pow_rel(y, n) + 2f64.powi(-125)
+}
+
+/// How far (raster pixels) snapping to 8 subpixel bits can move an edge: each vertex moves by at
+/// most half a fixed-point step (2^-9 px) per axis, so by at most sqrt(2) 2^-9 = 2.8e-3 px, and
+/// a point of an edge between two moved vertices by at most the larger of the two. Units: px.
+pub const FAST_SNAP_PX: f64 = std::f64::consts::SQRT_2 / 512.0;
+
+/// Relative error of the fast path's f32 vertex transform, as a fraction of a vertex's raster
+/// magnitude (its distance in pixels from the image centre plus the image's half diagonal).
+///
+/// Derivation: the camera-relative position is exact to f32 rounding (one rounding, u); the
+/// rotation is a 3-term dot product (5 ops), the projection scale one multiply, near-plane
+/// clipping a lerp (4 ops) and the perspective division and viewport map 4 more: ~12 roundings,
+/// each relative to the magnitude of the quantity, which in raster terms is the vertex's raster
+/// magnitude. Doubled for margin: gamma(24, U32) = 1.4e-6.
+pub const FAST_VERTEX_RASTER_REL: f64 = gamma(24, U32);
+
+/// Samples closer than this to an edge (whose endpoints have raster magnitudes up to `mag_px`)
+/// may be covered differently by the fast path than by exact arithmetic: snapping plus the f32
+/// transform error of the endpoints. Units: px.
+pub fn fast_coverage_slack_px(mag_px: f64) -> f64 {
+    FAST_SNAP_PX + FAST_VERTEX_RASTER_REL * mag_px
+}
+
+/// Absolute error of one f32 evaluation of the illumination model by the fast kernels, per unit
+/// of `Ii Kd` (diffuse), for light/eye conditioning `kappa`.
+///
+/// Derivation: camera-relative positions are rounded once (u of |P - eye|); d = light - P then
+/// carries an absolute error u (|light - eye| + |P - eye|), i.e. a relative error u kappa with
+/// kappa = (|light - eye| + |P - eye|) / |light - P| (1 for directional lights). Each
+/// normalisation (3 mul, 2 add, sqrt, div, 3 mul: 10 roundings) adds 10u to a direction; a dot
+/// product of two unit vectors 5 more, and the products and sums of the terms ~10: a dot such as
+/// N.L is within (10 + 10 + 5 + 10) u (kappa + 1) = 35u (kappa + 1) of the exact one.
+pub fn fast_dot_abs(kappa: f64) -> f64 {
+    35.0 * U32 * (kappa + 1.0)
+}
+
+/// Absolute error bound (linear) of one fast evaluation of
+/// `I = Ka Ia + sum_i att Ii (Kd max(0, N.L) + Ks spec)`, given the sums over lights of att Ii Kd (`kd_ii`) and att Ii Ks (`ks_ii`) for the
+/// channel, the exponent n and the conditioning kappa.
+///
+/// Derivation: the diffuse term inherits the dot error, [`fast_dot_abs`]. The specular base
+/// R.V = 2 (N.L)(N.V) - L.V has twice that error (N.L enters twice); x^n turns an absolute base
+/// error e into n x^(n-1) e <= n e: the growth of x^n error with n, hence the (1 + n) factor
+/// (1 for the base itself). The pow itself adds at most [`fast_pow_rel`] at |y| <= 1/ln 2 (where
+/// 2^y |y| peaks) times the value (<= 1). The ambient product and the final sums add 8u per unit
+/// of the result (<= 1 + kd_ii + ks_ii). The reference's own error, ILLUMINATION_REL (1e-14), is
+/// added so that the bound is against the oracle, not the exact value.
+pub fn fast_eval_abs(kd_ii: f64, ks_ii: f64, n: f64, kappa: f64) -> f64 {
+    let d = fast_dot_abs(kappa);
+    let pow = fast_pow_rel(1.0 / std::f64::consts::LN_2, n);
+    kd_ii * d
+        + ks_ii * (2.0 * (1.0 + n) * d + pow)
+        + 8.0 * U32 * (1.0 + kd_ii + ks_ii)
+        + ILLUMINATION_REL * (1.0 + n) * (1.0 + kd_ii + ks_ii)
+}
+
+/// Absolute error of the fast path's perspective-correct barycentrics at a sample, for a
+/// triangle whose smallest raster altitude is `h_min_px` and whose vertices have raster
+/// magnitude at most `mag_px`.
+///
+/// Derivation: the interpolation planes are exact functions of the f32 vertex raster positions,
+/// which are off by at most FAST_VERTEX_RASTER_REL mag_px (see there); a barycentric's gradient
+/// is 1 / altitude, so moving a vertex by delta changes it by at most delta / h_min. Evaluating
+/// the planes (f64 base narrowed once, one f32 add) and U / Q (one division, one multiply)
+/// rounds 4 more times: 8u with margin.
+pub fn fast_bary_abs(mag_px: f64, h_min_px: f64) -> f64 {
+    FAST_VERTEX_RASTER_REL * mag_px / h_min_px + 8.0 * U32
+}
+
+/// Fast-vs-reference bound for a Gouraud sample: the vertex evaluations' error plus the
+/// barycentric error times the largest colour difference across the triangle (two barycentrics
+/// move, each weighting a difference of at most `colour_range`).
+pub fn fast_gouraud_abs(eval_abs: f64, bary_abs: f64, colour_range: f64) -> f64 {
+    eval_abs + 2.0 * bary_abs * colour_range + 4.0 * U32
+}
+
+/// Fast-vs-reference bound for a Phong sample: one evaluation's error plus the effect of the
+/// barycentric error on the interpolated normal and position. Interpolated normals of a
+/// triangle whose unit vertex normals differ by at most 2 move by 2 (2 bary_abs) and, after
+/// renormalising a vector of length >= `n_min`, their direction by 4 bary_abs / n_min; the
+/// position moves by 2 bary_abs of the triangle's size, a direction error of at most
+/// 2 bary_abs kappa in L and V. A dot product inherits the sum, the specular base twice, and
+/// x^n multiplies by n: (kd_ii + 2 (1 + n) ks_ii) (4 / n_min + 2 kappa) 2 bary_abs.
+pub fn fast_phong_abs(
+    eval_abs: f64,
+    bary_abs: f64,
+    kd_ii: f64,
+    ks_ii: f64,
+    n: f64,
+    n_min: f64,
+    kappa: f64,
+) -> f64 {
+    eval_abs + (kd_ii + 2.0 * (1.0 + n) * ks_ii) * (4.0 / n_min + 2.0 * kappa) * 2.0 * bary_abs
+}
+
+/// A clamp is skipped only when every channel's largest possible value is at most 1 minus this:
+/// the margin absorbs the rounding of any renderer that evaluates the sum (a few terms in f32
+/// carry a relative error of about 1e-6, far below 1e-3), so a skipped clamp could never have
+/// changed a value. Units: linear.
+pub const CLAMP_SKIP_MARGIN: f64 = 1e-3;
+
+/// Plane thickness of the fast path's own BSP (`fast::bsp`), relative to `Scene::extent()`.
+///
+/// Derivation: a vertex's signed distance n.P - d is computed in f64 from world positions of
+/// magnitude <= extent (plus the eye's offset, which the scene bounds include): about 8 operations,
+/// each with relative error U64 of the extent, so round-off is below gamma(8) extent = 8.9e-16
+/// extent; split points carry one more interpolation (a few U64). 1e-9 is six orders above that
+/// (vertices shared by adjacent triangles classify the same way) and far below any feature of a
+/// scene one would draw (a 1 km scene: 1 micrometre). Units: world length / world length.
+pub const FAST_BSP_PLANE_EPS_REL: f64 = 1e-9;
+
 // ---- image comparison -------------------------------------------------------------------------
 
 /// Default `--fail` threshold, linear: half an 8-bit code of the linear encoding, plus storage.
@@ -256,6 +390,103 @@ pub const DIAGNOSIS_PAIR_POOL: usize = 5;
 
 // ---- cross-renderer fixtures ------------------------------------------------------------------
 
+// Used by `tests/xr_mitsuba.rs` and `tests/xr_pyrender.rs` (the committed Mitsuba 3 and pyrender
+// fixtures, `fixtures/CROSS_RENDERERS.md`). "llvmpipe" is Mesa's CPU OpenGL driver that ran
+// pyrender: every shader operation is an f32 operation, one rounding (U32) each.
+
+/// Relative error of a unit direction `normalize(a - b)` evaluated by llvmpipe, per component,
+/// before the cancellation factor. Derivation: a and b stored as f32 (2 roundings), the
+/// difference (1), its length (3 mul + 2 add + sqrt = 6), the division (1): 10 roundings,
+/// gamma(10). The absolute error of a component of the unit vector is this times
+/// (1 + (|a| + |b|) / |a - b|): the rounding of a and b is relative to their own size, and
+/// the difference can be much shorter than either. Unitless.
+pub const LLVMPIPE_DIRECTION: f64 = gamma(10, U32);
+
+/// Relative error of an attribute (world position, vertex normal, Gouraud colour) interpolated
+/// by llvmpipe at a pixel centre, in units of (the attribute's range over the triangle) x
+/// (the raster condition number |largest raster coordinate| / sqrt(2 area), which says how much
+/// of the plane equation's value cancels). Derivation: the plane setup per coefficient (two
+/// vertex differences, two products, a difference, a product with 1 / area: 6 roundings), the
+/// evaluation a0 + dadx x + dady y (4), perspective correction (multiply by the interpolated
+/// 1/w and divide: 2, and 1/w's own plane: counted in the same 6 + 4): 12 roundings, gamma(12).
+pub const LLVMPIPE_INTERPOLATION: f64 = gamma(12, U32);
+
+/// Absolute error of a dot product of two vectors of length <= 1 in f32 beyond the error of its
+/// inputs: 3 products and 2 sums, gamma(5). The inputs' component errors e_a, e_b add
+/// sqrt(3) (e_a + e_b) (Cauchy-Schwarz with |v|_2 <= 1 and the error vector's 2-norm
+/// <= sqrt(3) x its largest component).
+pub const LLVMPIPE_DOT: f64 = gamma(5, U32);
+
+/// Relative error of llvmpipe's exp2 (gallivm `lp_build_exp2`: 2^floor(x) times a degree-5
+/// minimax polynomial of the fraction). The polynomial's own relative error on [0, 1) is
+/// 1.468e-7: computed from the coefficients in Mesa's `lp_bld_arit.c` (EXP_POLY_DEGREE 5) on a
+/// 10^5-point grid in f64, rounded up to 1.47e-7. Its f32 evaluation (floor and fraction: 2, five
+/// multiply-adds as 10 roundings) adds gamma(12). GLSL `pow(x, n)` is exp2(n log2 x) there.
+pub const LLVMPIPE_EXP2_REL: f64 = 1.47e-7 + gamma(12, U32);
+
+/// Absolute error of llvmpipe's log2 (gallivm `lp_build_log2`: exponent plus y P(y^2) with
+/// y = (m - 1) / (m + 1), P of degree 4) for an argument in (0, 1], in units of (1 + |log2 x|).
+/// The polynomial's error on m in [1, 2) is 3.9e-9 (same computation as [`LLVMPIPE_EXP2_REL`],
+/// LOG_POLY_DEGREE 4); the f32 evaluation (y: 3 roundings; P: 4 multiply-adds and y^2, 9; the
+/// final multiply-add, 2, relative to |log2 x| + 1): gamma(14). In pow(x, n) this becomes a
+/// relative error ln 2 * n * (1 + |log2 x|) * LLVMPIPE_LOG2_ABS of the result.
+pub const LLVMPIPE_LOG2_ABS: f64 = 3.9e-9 + gamma(14, U32);
+
+/// Relative error of the rest of one light's term in f32: the attenuation 1 / (kc + kl d +
+/// kq d^2) (d's relative error is counted by the caller; 5 roundings here, plus kc, kl, kq
+/// stored as f32: 3), Ii, Kd, Ks stored as f32 (3) and the products and sum
+/// att Ii (Kd cos + Ks spec) (4): gamma(15).
+pub const LLVMPIPE_TERM_REL: f64 = gamma(15, U32);
+
+/// How far (raster pixels) llvmpipe may move a triangle edge against the exact one: vertices
+/// are snapped to its 8-bit subpixel grid (FIXED_ORDER 8 in Mesa's llvmpipe setup: 1/256 px),
+/// which moves each endpoint by at most sqrt(2) / 512 = 0.0028 px and so the edge by no more;
+/// the f32 vertex transform adds < 1e-4 px (about 10 roundings on coordinates <= 128 px:
+/// 128 x gamma(10, U32) = 7.6e-5). A pixel centre farther than this from every projected edge
+/// is covered by the same triangle in both renderers: coverage there is compared *exactly*.
+/// One whole subpixel step, 1/256 = 0.0039 px, covers both terms.
+pub const PYRENDER_SNAP_PX: f64 = 1.0 / 256.0;
+
+/// Absolute error of the NDC depth z_ndc behind pyrender's depth image, in units of U32 via
+/// gamma. Derivation: the vertex transform P V M (about 8 roundings on z_clip / w_clip, |z_ndc|
+/// <= 1), llvmpipe's depth plane interpolation (6 roundings, as [`LLVMPIPE_INTERPOLATION`]
+/// without the perspective step, the window depth lying in [0, 1]), storage in the
+/// GL_DEPTH_COMPONENT32F buffer (1) and pyrender's z_ndc = 2 z_w - 1 (1), then its f32
+/// linearization 2 n f / (f + n - z_ndc (f - n)): the product and difference round relative to
+/// f + n, which is (f + n) / (f - n) <= 1.003 in NDC units for these scenes (2): 18 roundings.
+/// The view depth's relative error is then d (f - n) / (2 n f) x this (the derivative of the
+/// linearization) plus gamma(3) for its last product and division.
+pub const PYRENDER_DEPTH_NDC_ABS: f64 = gamma(18, U32);
+
+/// The Mitsuba variance image's own error, relative to the second moment. `render_mitsuba.py`
+/// computes it as (m2 - m1^2) / spp from two per-pixel f32 means of spp samples each; Mitsuba's
+/// image block sums samples sequentially in f32, so each mean carries a relative error up to
+/// gamma(spp - 1, U32) (Higham 4.2), and m1^2 twice that plus a rounding. Where the true
+/// variance is below ~3 spp U32 m2, the image holds cancellation noise (exactly 0 at dozens of
+/// bright pixels of the fixtures) and the Z-test must not divide by it: the variance of the mean
+/// is floored at `(3 gamma(spp - 1, U32) + 2 U32) m2 / spp` with m2 = mean^2 + spp variance
+/// (see [`mitsuba_variance_floor`]). Unitless.
+pub fn mitsuba_moment_rel(spp: u64) -> f64 {
+    3.0 * gamma(spp.saturating_sub(1) as u32, U32) + 2.0 * U32
+}
+
+/// How many more Z-test rejections (expected count over a whole image) the reference's own
+/// quadrature error may cause: the reference is a k x k midpoint estimate of the box integral
+/// Mitsuba estimates, off by delta standard errors at some tests, which raises a test's
+/// rejection probability from p0 to P(|Z + delta| > z*). The image may reject up to
+/// (1 - ZTEST_PASS_FRACTION) = 0.25 % of its tests (about 50 for a sphere fixture) before it
+/// fails, so an expected 1 extra rejection changes the verdict of an unbiased image by
+/// essentially nothing, while it is far above what a converged reference gives (< 1e-3).
+/// Units: tests.
+pub const MITSUBA_QUADRATURE_REJECTIONS: f64 = 1.0;
+
+/// The floor of one channel's variance of the mean (linear^2), from the Mitsuba mean and
+/// variance of the pixel and the fixture's spp: [`mitsuba_moment_rel`] x m2 / spp.
+pub fn mitsuba_variance_floor(mean: f64, variance: f64, spp: u64) -> f64 {
+    let m2 = mean * mean + spp as f64 * variance;
+    mitsuba_moment_rel(spp) * m2 / spp as f64
+}
+
 // ---- hand calculations (tutorial-style numeric answers) -----------------------------------------
 
 /// Half a unit in the third decimal: the rounding of a value written to three decimals (linear).
@@ -323,3 +554,8 @@ pub const ZTEST_ALPHA_FIXTURES: f64 = 0.01;
 /// (linear): half an 8-bit code. Measured agreement is ~1e-7 (f32 shading in llvmpipe); the gate is
 /// the visibility threshold, so any disagreement a person could see in 8 bits fails.
 pub const PYRENDER_INTERIOR: f64 = DIFF_FAIL_LINEAR_PNG;
+
+/// The report's gate between the fast path and the reference on fixture scenes (linear): half an
+/// 8-bit code with 1 px of edge tolerance. The tested per-mode bounds (`fast_*_abs`) are far
+/// tighter on interior samples; this gate asks that no difference be visible in an 8-bit image.
+pub const FAST_REPORT_GATE: f64 = DIFF_FAIL_LINEAR_PNG;
