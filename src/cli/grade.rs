@@ -291,7 +291,27 @@ fn image_cmd(a: ImageArgs) -> anyhow::Result<Outcome> {
         a.points,
         &a.submission,
     );
-    let o = batch::grade_task(&task, &a.submission);
+    // Rendering every catalogue mistake takes a while for large images: a spinner on stderr
+    // after a second (hidden when stderr is not a terminal or with --json).
+    let spinner = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && !a.json {
+        indicatif::ProgressBar::new_spinner()
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    spinner.set_message("rendering the reference and every catalogue mistake");
+    let start = std::time::Instant::now();
+    let o = std::thread::scope(|sc| {
+        let job = sc.spawn(|| batch::grade_task(&task, &a.submission));
+        while !job.is_finished() {
+            if start.elapsed() > std::time::Duration::from_secs(1) {
+                spinner.tick();
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        job.join()
+    })
+    .map_err(|_| anyhow::anyhow!("internal error while grading {}", a.submission.display()))?;
+    spinner.finish_and_clear();
     if let Some(path) = &a.gradescope {
         let r = Results::from_tests(vec![o.gradescope()], o.error.clone().unwrap_or_default());
         write_atomic(path, &serde_json::to_string_pretty(&r)?)?;
