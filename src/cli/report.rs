@@ -138,10 +138,17 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
             comparisons.push(failed(name, "grading", e));
         }
     }
+    // 5. A sample class: every student of fixtures/class graded (the full batch output, with
+    // Gradescope files and per-student pages, goes to OUT/class).
+    let class = grade_class(&fixtures, &a.out.join("class"));
+    if let Err(e) = &class {
+        comparisons.push(failed("class", "grading", e));
+    }
     pb.finish_and_clear();
 
     // The page and the summary.
     let all_pass = comparisons.iter().all(|c| c.pass);
+    let class_rows = class.as_ref().map(|c| c.as_slice()).unwrap_or(&[]);
     let html = build_page(
         &comparisons,
         &renders,
@@ -149,6 +156,7 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
         &plot_png,
         &stability,
         &grading,
+        class_rows,
         all_pass,
     );
     let html_path = a.out.join("report.html");
@@ -158,6 +166,7 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
         "comparisons": comparisons,
         "bench": rows,
         "stability": stability,
+        "class": class_rows.iter().map(|r| serde_json::json!({"student": r.0, "task": r.1, "score": r.2, "max_score": r.3, "mistake": r.4, "output": r.5})).collect::<Vec<_>>(),
         "grading": grading.iter().map(|(n, g)| serde_json::json!({"name": n, "result": g.as_ref().ok()})).collect::<Vec<_>>(),
         "html": html_path,
     });
@@ -180,6 +189,18 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
                     g.diagnosis.mistake.as_deref().unwrap_or("none")
                 );
             }
+        }
+        // One line per student: total, then each task's points and diagnosis.
+        let mut students: Vec<&str> = class_rows.iter().map(|r| r.0.as_str()).collect();
+        students.dedup();
+        for st in students {
+            let mine: Vec<&ClassRow> = class_rows.iter().filter(|r| r.0 == st).collect();
+            let (got, max) = mine.iter().fold((0.0, 0.0), |(g, m), r| (g + r.2, m + r.3));
+            let tasks: Vec<String> = mine
+                .iter()
+                .map(|r| format!("{} {}/{} {}", r.1, r.2, r.3, r.4.as_deref().unwrap_or("-")))
+                .collect();
+            println!("ok   {st:<24} class     {got}/{max}: {}", tasks.join(", "));
         }
         let failed = comparisons.iter().filter(|c| !c.pass).count();
         println!(
@@ -208,6 +229,44 @@ fn failed(scene: &str, kind: &str, why: &str) -> Comparison {
 }
 
 type Graded = Vec<(String, Result<numbers::NumbersGrade, String>)>;
+
+/// (student, task, score, max score, diagnosis, grader's output)
+type ClassRow = (String, String, f64, f64, Option<String>, String);
+
+/// Grades the shipped sample class: the batch (writing its own outputs under `out`), then each
+/// student's tasks for the page.
+fn grade_class(fixtures: &Path, out: &Path) -> Result<Vec<ClassRow>, String> {
+    use phong_oracle::grade::batch;
+    let assignment = fixtures.join("class/assignment.toml");
+    let submissions = fixtures.join("class/submissions");
+    let (a, tasks) = batch::prepare(&assignment).map_err(|e| e.to_string())?;
+    batch::run(&a, &tasks, &submissions, out, false).map_err(|e| e.to_string())?;
+    let mut students: Vec<PathBuf> = std::fs::read_dir(&submissions)
+        .map_err(|e| format!("{}: {e}", submissions.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    students.sort();
+    let mut rows = Vec::new();
+    for s in students {
+        let name = s
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        for p in &tasks {
+            let o = batch::grade_task(p, &s.join(&p.task.file));
+            rows.push((
+                name.clone(),
+                p.task.name.clone(),
+                o.score,
+                o.max_score,
+                o.mistake.clone(),
+                o.output.clone(),
+            ));
+        }
+    }
+    Ok(rows)
+}
 
 /// The tutorial's exercise graded for every shipped answer file.
 fn grade_answers(fixtures: &Path) -> Graded {
@@ -246,6 +305,7 @@ fn grade_answers(fixtures: &Path) -> Graded {
     out
 }
 
+#[allow(clippy::too_many_arguments)]
 fn build_page(
     comparisons: &[Comparison],
     renders: &[(String, phong_oracle::image_io::Image)],
@@ -253,6 +313,7 @@ fn build_page(
     plot_png: &[u8],
     stability: &[phong_oracle::stability::Case],
     grading: &Graded,
+    class: &[ClassRow],
     all_pass: bool,
 ) -> String {
     let mut body = String::new();
@@ -379,6 +440,25 @@ fn build_page(
     body += &table(
         &["answers (tutorial 7)", "score", "diagnosis", "explanation"],
         &grow,
+    );
+    body += "<h3>The sample class (fixtures/class)</h3><p>Every student's tasks graded; the batch's \
+             own pages, Gradescope files and gradebook are in the <code>class/</code> folder beside \
+             this page.</p>";
+    let krow: Vec<Vec<String>> = class
+        .iter()
+        .map(|r| {
+            vec![
+                escape(&r.0),
+                escape(&r.1),
+                format!("{}/{}", r.2, r.3),
+                escape(r.4.as_deref().unwrap_or("none")),
+                escape(&r.5.chars().take(300).collect::<String>()),
+            ]
+        })
+        .collect();
+    body += &table(
+        &["student", "task", "score", "diagnosis", "grader's output"],
+        &krow,
     );
     page("phong-oracle report", &body)
 }
