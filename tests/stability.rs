@@ -61,6 +61,11 @@ fn translated_scene() {
 }
 
 #[test]
+fn fast_hard_cases() {
+    assert_case(stability::fast_hard_cases());
+}
+
+#[test]
 fn the_double_double_reference_is_more_precise_than_f64() {
     // (1 + 2^-60) - 1 is lost in f64 but kept in double-double, and sqrt(2)^2 = 2 to ~1e-32.
     let x = Dd::from(1.0) + Dd::from(2f64.powi(-60));

@@ -604,23 +604,7 @@ pub fn translated_scene() -> Case {
         "reference",
         "where both renders cover a pixel, colours differ only by what rounding the inputs to ulp(T) moves: (1 + n) (ILLUMINATION_TERM_ABS + 16 T u / d) with d = 1 the smallest distance; no NaN",
     );
-    let text = |o: f64| {
-        format!(
-            "[camera]\neye = [{e0}, {e1}, {e2}]\ntarget = [{o}, {o}, {o}]\nup = [0, 1, 0]\nfov_y_deg = 40\nwidth = 48\nheight = 48\nnear = 0.5\nfar = 100\n\n\
-             [[light]]\nkind = \"point\"\nposition = [{l0}, {l1}, {l2}]\nintensity = [1, 1, 1]\n\n[[material]]\nname = \"m\"\nkd = 0.8\nks = 0.4\nn = 16\n\n\
-             [[object]]\ntriangles = [[[{a0}, {a1}, {o}], [{b0}, {a1}, {o}], [{o}, {c1}, {o}]]]\nmaterial = \"m\"\n",
-            e0 = o,
-            e1 = o,
-            e2 = o + 3.0,
-            l0 = o + 1.0,
-            l1 = o + 1.0,
-            l2 = o + 4.0,
-            a0 = o - 1.0,
-            a1 = o - 1.0,
-            b0 = o + 1.0,
-            c1 = o + 1.0,
-        )
-    };
+    let text = translated_text;
     let base = render(
         &scene(&text(0.0), Path::new(".")),
         &RenderOptions::default(),
@@ -641,6 +625,100 @@ pub fn translated_scene() -> Case {
     t.case
 }
 
+/// The scene of [`translated_scene`] at offset `o` (camera, light and triangle moved together).
+fn translated_text(o: f64) -> String {
+    format!(
+        "[camera]\neye = [{o}, {o}, {e2}]\ntarget = [{o}, {o}, {o}]\nup = [0, 1, 0]\nfov_y_deg = 40\nwidth = 48\nheight = 48\nnear = 0.5\nfar = 100\n\n\
+         [[light]]\nkind = \"point\"\nposition = [{l0}, {l0}, {l2}]\nintensity = [1, 1, 1]\n\n[[material]]\nname = \"m\"\nkd = 0.8\nks = 0.4\nn = 16\n\n\
+         [[object]]\ntriangles = [[[{a}, {a}, {o}], [{b}, {a}, {o}], [{o}, {b}, {o}]]]\nmaterial = \"m\"\n",
+        e2 = o + 3.0,
+        l0 = o + 1.0,
+        l2 = o + 4.0,
+        a = o - 1.0,
+        b = o + 1.0,
+    )
+}
+
+/// The fast f32 path on the renderer-level hard cases: no NaN, coverage against the reference
+/// reported (it may differ only at samples within snapping distance of an edge, which
+/// `tests/fast_coverage.rs` checks), and colour against the reference where both cover a pixel
+/// fully, bounded by [`crate::tolerance::FAST_REPORT_GATE`] (no difference visible in 8 bits).
+pub fn fast_hard_cases() -> Case {
+    use crate::fast::{self, FastOptions};
+    use crate::tolerance::FAST_REPORT_GATE;
+    let mut t = Tally::new(
+        "fast path on the hard scenes (zero-area, needle, behind the eye, translated 1e3 .. 1e7)",
+        "fast",
+        "no NaN; where fast and reference both cover a pixel, colours within half an 8-bit code; coverage differences reported",
+    );
+    let here = Path::new(".");
+    let tri = |t: &str| {
+        scene(
+            &format!("{CAMERA}[[object]]\ntriangles = [{t}]\nmaterial = \"m\"\n"),
+            here,
+        )
+    };
+    let mut scenes: Vec<(String, Scene)> = vec![
+        (
+            "zero area".into(),
+            tri("[[-1, -1, 0], [0, 0, 0], [1, 1, 0]]"),
+        ),
+        (
+            "needle".into(),
+            tri("[[-1, -0.0104, 0], [1, -0.0104, 0], [-1, -0.010400001, 0]]"),
+        ),
+        (
+            "behind the eye".into(),
+            tri("[[-1, -0.6, 0], [1, -0.6, 0], [0, -0.6, 6]]"),
+        ),
+    ];
+    for k in 3..=7 {
+        scenes.push((
+            format!("translated 1e{k}"),
+            scene(&translated_text(10f64.powi(k)), here),
+        ));
+    }
+    let base = render(
+        &scene(&translated_text(0.0), here),
+        &RenderOptions::default(),
+    );
+    let mut coverage_notes = Vec::new();
+    for (name, s) in &scenes {
+        let img = match fast::render(s, &FastOptions::default()) {
+            Ok(i) => i,
+            Err(e) => {
+                t.exact(&format!("{name}: the fast path refused it ({e})"), false);
+                continue;
+            }
+        };
+        finite_image(&mut t, name, &img);
+        // Translated scenes compare with the untranslated reference; the others with their own.
+        let reference = if name.starts_with("translated") {
+            base.clone()
+        } else {
+            render(s, &RenderOptions::default())
+        };
+        let mut worst = 0.0f64;
+        let mut coverage = 0;
+        for (a, b) in reference.pixels.iter().zip(&img.pixels) {
+            if a[3] != b[3] {
+                coverage += 1;
+            }
+            if a[3] == 1.0 && b[3] == 1.0 {
+                worst = worst.max((0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max));
+            }
+        }
+        coverage_notes.push(format!("{name}: {coverage} px"));
+        t.error(name, worst, FAST_REPORT_GATE);
+    }
+    t.case.detail = format!(
+        "{}; coverage differences: {}",
+        t.case.detail,
+        coverage_notes.join(", ")
+    );
+    t.case
+}
+
 /// Every case, in a stable order.
 pub fn all() -> Vec<Case> {
     vec![
@@ -653,5 +731,6 @@ pub fn all() -> Vec<Case> {
         degenerate_triangles(),
         behind_the_eye(),
         translated_scene(),
+        fast_hard_cases(),
     ]
 }
