@@ -92,6 +92,15 @@ pub fn render(rows: &[Row], width: u32, height: u32) -> anyhow::Result<Vec<u8>> 
                 .x_desc("median time (ms)")
                 .y_desc("mean abs error vs truth")
                 .y_label_formatter(&|v| format!("{v:.0e}"))
+                .x_label_formatter(&|v| {
+                    if *v >= 10.0 {
+                        format!("{v:.0}")
+                    } else if *v >= 1.0 {
+                        format!("{v:.1}")
+                    } else {
+                        format!("{v:.2}")
+                    }
+                })
                 .draw()
                 .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
             let mut front: Vec<(f64, f64)> =
