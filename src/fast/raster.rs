@@ -547,7 +547,7 @@ fn store_u(v: &mut [u32], at: usize, m: M8, x: U8) {
         let mm = m.0[i] as u32;
         r[i] = (x.0[i] & mm) | (old.0[i] & !mm);
     }
-    v[at..at + LANES].copy_from_slice(&r);
+    write_row(&mut v[at..at + LANES], r);
 }
 
 #[inline(always)]
@@ -561,5 +561,29 @@ fn load(v: &[f32], at: usize) -> F8 {
 fn store(v: &mut [f32], at: usize, m: M8, x: F8) {
     let old = load(v, at);
     let new = F8::select(m, x, old);
-    v[at..at + LANES].copy_from_slice(&new.0);
+    write_row(&mut v[at..at + LANES], new.0);
+}
+
+/// Writes eight lanes with one plain (unmasked) vector store.
+///
+/// `store` and `store_u` are read-blend-write of a whole row. Left alone, LLVM folds
+/// `store(select(m, x, load(p)), p)` into a masked store (`vmaskmovps`), which is microcoded and
+/// slow on AMD Zen and defeats store-to-load forwarding on every x86 (the next row's loads of
+/// the same buffers stall): profiling showed it as the largest single cost of the visibility
+/// phase. Passing the destination pointer through an empty `asm!` hides from the optimiser
+/// that it is the address just loaded from, so the blend stays a blend and the store a plain
+/// store. Same bits either way: only the instruction selection changes.
+#[inline(always)]
+fn write_row<T: Copy>(dst: &mut [T], src: [T; LANES]) {
+    assert_eq!(dst.len(), LANES);
+    #[allow(unused_mut)]
+    let mut p = dst.as_mut_ptr();
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: the asm is empty: it passes `p` through a register unchanged and touches no memory.
+    unsafe {
+        std::arch::asm!("/* {0} */", inout(reg) p, options(pure, nomem, nostack, preserves_flags));
+    }
+    // SAFETY: `p` is `dst.as_mut_ptr()` (the asm above returns it unchanged) and `dst` holds
+    // exactly LANES elements of T, borrowed mutably for this call.
+    unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), p, LANES) }
 }
