@@ -48,7 +48,14 @@ fn shipped_fixtures_pass_and_a_broken_one_fails_where_it_is_broken() {
     let (code, text) = report(&fixtures, &out);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("0 failed"), "{text}");
-    for kind in ["fixture", "fast", "mitsuba", "pyrender", "stability", "grading"] {
+    for kind in [
+        "fixture",
+        "fast",
+        "mitsuba",
+        "pyrender",
+        "stability",
+        "grading",
+    ] {
         assert!(
             text.lines()
                 .any(|l| l.starts_with("ok") && l.contains(kind)),

@@ -84,8 +84,12 @@ pub struct TileBuf {
     acc: [Vec<f32>; 4],
     /// The tile's triangles in draw order: (chunk, index in chunk).
     tris: Vec<(u32, u32)>,
-    /// Per entry of `tris`: shading data, prepared on first use in the shading phase.
-    prepared: Vec<Option<Prepared>>,
+    /// Per entry of `tris`: index into `prepared` of its shading data, or `NONE` until first
+    /// used in the shading phase (a 4-byte reset per triangle and pass instead of a whole
+    /// `Prepared`; flat triangles never need one).
+    prepared_at: Vec<u32>,
+    /// Shading data of the triangles used so far in this pass.
+    prepared: Vec<Prepared>,
 }
 
 const NONE: u32 = u32::MAX;
@@ -100,6 +104,7 @@ impl TileBuf {
             cov: v(),
             acc: [v(), v(), v(), v()],
             tris: Vec::new(),
+            prepared_at: Vec::new(),
             prepared: Vec::new(),
         }
     }
@@ -173,7 +178,8 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
             }
             if !f.count {
                 buf.prepared.clear();
-                buf.prepared.resize(buf.tris.len(), None);
+                buf.prepared_at.clear();
+                buf.prepared_at.resize(buf.tris.len(), NONE);
                 shading::<S, R, A>(f, [x0, y0], [tw, th], s, buf);
             }
             let bg = f.background;
@@ -295,10 +301,37 @@ fn visibility(
     let kb = p[2] as f64 * kf;
     let klane = F8::ramp(0.0, ka as f32);
     let ids = U8::splat(id);
+    let depth_row =
+        |bx: usize, y: usize| F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
+    let (ly0, ly1) = (ly0 as usize, ly1 as usize);
+
+    // Small triangles (most of a dense mesh: 81,920 triangles at 1024 x 1024 average ~10 px):
+    // when the bounding box is at most eight pixels wide, one 8-lane window per row covers it,
+    // so walk the rows directly instead of the 8 x 8 blocks (which would evaluate each row
+    // twice when the box straddles a block boundary, and test the block corners first). The
+    // window may extend past the box: samples outside the box are outside the triangle's convex
+    // hull, so the edge functions reject them exactly as the block path does. Same coverage,
+    // same order of writes, same bits.
+    if lx1 - lx0 < LANES as i64 {
+        let bx = (lx0 as usize).min(TILE - LANES);
+        let valid_x = M8::first(size[0].saturating_sub(bx).min(LANES));
+        let mut row = [0i64; 3];
+        for e in 0..3 {
+            row[e] = edges[e].e0 + bx as i64 * edges[e].step_x + ly0 as i64 * edges[e].step_y;
+        }
+        for y in ly0..=ly1 {
+            let mut cov = valid_x;
+            for e in 0..3 {
+                cov = cov & (I8::splat(row[e]) + lane_e[e]).non_negative();
+                row[e] += edges[e].step_y;
+            }
+            samples(f, buf, bx, y, cov, ids, depth_row);
+        }
+        return;
+    }
 
     let bx0 = (lx0 as usize / BLOCK) * BLOCK;
-    let by0 = (ly0 as usize / BLOCK) * BLOCK;
-    let (ly0, ly1) = (ly0 as usize, ly1 as usize);
+    let by0 = (ly0 / BLOCK) * BLOCK;
     let mut by = by0;
     while by <= ly1 {
         let mut bx = bx0;
@@ -338,31 +371,47 @@ fn visibility(
                         }
                         m
                     };
-                    if !cov.any() {
-                        continue;
-                    }
-                    let base = y * TILE + bx;
-                    if f.count {
-                        let c = load(&buf.cov, base) + F8::ONE;
-                        store(&mut buf.cov, base, cov, c);
-                        continue;
-                    }
-                    let pass = if f.depth_test {
-                        let key = F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
-                        let pass = cov & key.gt(load(&buf.depth, base));
-                        store(&mut buf.depth, base, pass, key);
-                        pass
-                    } else {
-                        cov
-                    };
-                    store_u(&mut buf.id, base, pass, ids);
-                    store(&mut buf.cov, base, pass, F8::ONE);
+                    samples(f, buf, bx, y, cov, ids, depth_row);
                 }
             }
             bx += BLOCK;
         }
         by += BLOCK;
     }
+}
+
+/// The visibility writes of one row of eight samples starting at tile-local pixel (bx, y), of
+/// which `cov` are covered: coverage count, or depth test (key from `depth_row`) then id,
+/// depth and coverage writes.
+#[inline(always)]
+fn samples(
+    f: &Frame,
+    buf: &mut TileBuf,
+    bx: usize,
+    y: usize,
+    cov: M8,
+    ids: U8,
+    depth_row: impl Fn(usize, usize) -> F8,
+) {
+    if !cov.any() {
+        return;
+    }
+    let base = y * TILE + bx;
+    if f.count {
+        let c = load(&buf.cov, base) + F8::ONE;
+        store(&mut buf.cov, base, cov, c);
+        return;
+    }
+    let pass = if f.depth_test {
+        let key = depth_row(bx, y);
+        let pass = cov & key.gt(load(&buf.depth, base));
+        store(&mut buf.depth, base, pass, key);
+        pass
+    } else {
+        cov
+    };
+    store_u(&mut buf.id, base, pass, ids);
+    store(&mut buf.cov, base, pass, F8::ONE);
 }
 
 fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared {
@@ -439,21 +488,24 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 let id = ids.0[lane];
                 let m = ids.eq(id) & left;
                 left = left & !m;
-                if buf.prepared[id as usize].is_none() {
+                let mut at = buf.prepared_at[id as usize];
+                if at == NONE {
                     let (c, i) = buf.tris[id as usize];
-                    let pr = prepare(f, &f.chunks[c as usize].tris[i as usize], org, s);
-                    buf.prepared[id as usize] = Some(pr);
-                }
-                let Some(pr) = &buf.prepared[id as usize] else {
-                    continue;
-                };
-                let [ca, pa, na] = pr.attrs;
-                if pr.mode == Shading::Flat {
-                    for ch in 0..3 {
-                        colour[ch] = F8::select(m, F8::splat(ca[0][ch]), colour[ch]);
+                    let t = &f.chunks[c as usize].tris[i as usize];
+                    let src = &f.sources[t.source as usize];
+                    if src.shading == Shading::Flat {
+                        // One colour for the whole triangle: no planes, no attributes.
+                        for ch in 0..3 {
+                            colour[ch] = F8::select(m, F8::splat(src.colour[0][ch]), colour[ch]);
+                        }
+                        continue;
                     }
-                    continue;
+                    at = buf.prepared.len() as u32;
+                    buf.prepared.push(prepare(f, t, org, s));
+                    buf.prepared_at[id as usize] = at;
                 }
+                let pr = &buf.prepared[at as usize];
+                let [ca, pa, na] = pr.attrs;
                 let plane = |i: usize| {
                     F8::splat((pr.pc[i] + pr.pa[i] * bx as f64 + pr.pb[i] * y as f64) as f32)
                         + pr.lane[i]
