@@ -184,21 +184,29 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
             }
             let bg = f.background;
             if passes == 1 {
+                // Branches hoisted out of the pixel loop and rows zipped with the tile's
+                // buffers, so the loop is a straight f32 -> f64 widening store.
+                let bgp = [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0];
                 for y in 0..th {
                     let row = &mut out[y * width + x0..y * width + x0 + tw];
+                    let t = y * TILE..y * TILE + tw;
+                    let cov = &buf.cov[t.clone()];
+                    if f.count {
+                        for (px, &c) in row.iter_mut().zip(cov) {
+                            *px = [0.0, 0.0, 0.0, c as f64];
+                        }
+                        continue;
+                    }
+                    let (r, g, b) = (
+                        &buf.col[0][t.clone()],
+                        &buf.col[1][t.clone()],
+                        &buf.col[2][t],
+                    );
                     for (x, px) in row.iter_mut().enumerate() {
-                        let i = y * TILE + x;
-                        *px = if f.count {
-                            [0.0, 0.0, 0.0, buf.cov[i] as f64]
-                        } else if buf.cov[i] != 0.0 {
-                            [
-                                buf.col[0][i] as f64,
-                                buf.col[1][i] as f64,
-                                buf.col[2][i] as f64,
-                                1.0,
-                            ]
+                        *px = if cov[x] != 0.0 {
+                            [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
                         } else {
-                            [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0]
+                            bgp
                         };
                     }
                 }
