@@ -4,7 +4,6 @@
 //! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat]`
 
 #[path = "../tests/fast_support/mod.rs"]
-#[allow(dead_code)]
 mod fast_support;
 
 use phong_oracle::fast::{self, FastOptions};

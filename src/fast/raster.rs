@@ -639,6 +639,8 @@ fn write_row<T: Copy>(dst: &mut [T], src: [T; LANES]) {
     #[allow(unused_mut)]
     let mut p = dst.as_mut_ptr();
     #[cfg(target_arch = "x86_64")]
+    // The asm reads and writes no memory: the pointer only passes through a register.
+    #[allow(clippy::pointers_in_nomem_asm_block)]
     // SAFETY: the asm is empty: it passes `p` through a register unchanged and touches no memory.
     unsafe {
         std::arch::asm!("/* {0} */", inout(reg) p, options(pure, nomem, nostack, preserves_flags));

@@ -297,63 +297,6 @@ fn round_i32(x: f64) -> i32 {
     r.clamp(i32::MIN as i64, i32::MAX as i64) as i32
 }
 
-#[cfg(test)]
-mod round_tests {
-    use super::round_i32;
-
-    /// Same results as `f64::round` then the saturating cast, on halves, near-halves, the i32
-    /// limits, huge values, infinities and NaN.
-    #[test]
-    fn round_i32_matches_round_then_cast() {
-        let mut xs = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.5,
-            -1.5,
-            2.5,
-            -2.5,
-            0.49999999999999994,
-            -0.49999999999999994,
-            4503599627370495.5,
-            -4503599627370495.5,
-            4503599627370497.0,
-            2147483647.4,
-            2147483647.5,
-            -2147483648.5,
-            -2147483649.0,
-            1e19,
-            -1e19,
-            1e300,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            f64::MAX,
-            f64::MIN,
-        ];
-        // A deterministic spread of ordinary values and their neighbours.
-        let mut v = 0x9e3779b97f4a7c15u64;
-        for _ in 0..20000 {
-            v ^= v << 13;
-            v ^= v >> 7;
-            v ^= v << 17;
-            let x = (v >> 11) as f64 / (1u64 << 53) as f64 * 2e6 - 1e6;
-            let h = x.trunc() + 0.5f64.copysign(x);
-            xs.extend([
-                x,
-                h,
-                f64::from_bits(h.to_bits() + 1),
-                f64::from_bits(h.to_bits() - 1),
-            ]);
-        }
-        for x in xs {
-            assert_eq!(round_i32(x), x.round() as i32, "x = {x:e}");
-        }
-    }
-}
-
 /// The barycentric planes (c, a, b) of a triangle with raster vertices `r` relative to `o`:
 /// lambda_i(X, Y) = c + a (X - ox) + b (Y - oy).
 fn lambda_planes(r: [[f64; 2]; 3], o: [f64; 2]) -> Option<[[f64; 3]; 3]> {
@@ -471,4 +414,61 @@ fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut
         bary: [t[0].bary, t[1].bary, t[2].bary],
         source,
     });
+}
+
+#[cfg(test)]
+mod round_tests {
+    use super::round_i32;
+
+    /// Same results as `f64::round` then the saturating cast, on halves, near-halves, the i32
+    /// limits, huge values, infinities and NaN.
+    #[test]
+    fn round_i32_matches_round_then_cast() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4503599627370495.5,
+            -4503599627370495.5,
+            4503599627370497.0,
+            2147483647.4,
+            2147483647.5,
+            -2147483648.5,
+            -2147483649.0,
+            1e19,
+            -1e19,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN,
+        ];
+        // A deterministic spread of ordinary values and their neighbours.
+        let mut v = 0x9e3779b97f4a7c15u64;
+        for _ in 0..20000 {
+            v ^= v << 13;
+            v ^= v >> 7;
+            v ^= v << 17;
+            let x = (v >> 11) as f64 / (1u64 << 53) as f64 * 2e6 - 1e6;
+            let h = x.trunc() + 0.5f64.copysign(x);
+            xs.extend([
+                x,
+                h,
+                f64::from_bits(h.to_bits() + 1),
+                f64::from_bits(h.to_bits() - 1),
+            ]);
+        }
+        for x in xs {
+            assert_eq!(round_i32(x), x.round() as i32, "x = {x:e}");
+        }
+    }
 }
