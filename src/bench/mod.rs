@@ -326,11 +326,13 @@ fn peer_rows(name: &str, scene: &Scene, truth: &Image, opts: &BenchOptions) -> V
             continue;
         }
         let Ok(out) = cmd.output() else { continue };
+        // Mitsuba's log lines (with terminal colour codes) share stdout: the JSON object is the last
+        // line's text from its first brace.
         let text = String::from_utf8_lossy(&out.stdout);
         let Some(v) = text
             .lines()
             .rev()
-            .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .find_map(|l| serde_json::from_str::<serde_json::Value>(&l[l.find('{')?..]).ok())
         else {
             continue;
         };
@@ -341,15 +343,48 @@ fn peer_rows(name: &str, scene: &Scene, truth: &Image, opts: &BenchOptions) -> V
         let err = image_io::read(&fixture, Encoding::Linear)
             .ok()
             .and_then(|img| error(truth, &img, opts.flip).ok());
-        rows.push(Row {
-            scene: name.into(),
-            pipeline: match peer {
-                "mitsuba" => format!(
+        // Mitsuba is timed at a few samples per pixel; its fixture (the error) was rendered at many
+        // more. So that time and error describe the same image, its time is scaled to the
+        // fixture's samples (Monte Carlo cost is linear in samples; the per-frame overhead is
+        // small next to 70 ms per sample in scalar mode).
+        let manifest = opts.root.join(format!("fixtures/{peer}/{stem}.json"));
+        let fixture_spp = std::fs::read_to_string(&manifest)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|m| m["spp"].as_u64());
+        let (pipeline, ms, note, err) = match (peer, fixture_spp, v["ms_per_spp"].as_f64()) {
+            ("mitsuba", Some(spp), Some(per)) if err.is_some() => (
+                format!("mitsuba 3.9.1 scalar_rgb, {spp} spp"),
+                per * spp as f64,
+                format!(
+                    "time = {spp} x {per:.1} ms per sample measured at {} spp; error from the committed fixture",
+                    v["spp"].as_u64().unwrap_or(0)
+                ),
+                err,
+            ),
+            ("mitsuba", ..) => (
+                format!(
                     "mitsuba 3.9.1 scalar_rgb, {} spp",
                     v["spp"].as_u64().unwrap_or(0)
                 ),
-                _ => "pyrender 0.1.45 (Mesa llvmpipe, no MSAA)".into(),
-            },
+                ms,
+                "time only".to_string(),
+                None,
+            ),
+            _ => (
+                "pyrender 0.1.45 (Mesa llvmpipe, no MSAA)".to_string(),
+                ms,
+                if err.is_some() {
+                    "error from the committed fixture".into()
+                } else {
+                    "time only".into()
+                },
+                err,
+            ),
+        };
+        rows.push(Row {
+            scene: name.into(),
+            pipeline,
             kind: "peer".into(),
             median_ms: ms,
             runs: v["runs"].as_u64().unwrap_or(0) as usize,
@@ -358,11 +393,7 @@ fn peer_rows(name: &str, scene: &Scene, truth: &Image, opts: &BenchOptions) -> V
             max: err.map(|e| e.2),
             flip_mean: err.and_then(|e| e.3),
             pareto: false,
-            note: if err.is_some() {
-                "error from the committed fixture".into()
-            } else {
-                "time only".into()
-            },
+            note,
         });
     }
     rows
