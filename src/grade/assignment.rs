@@ -129,16 +129,8 @@ impl Assignment {
     /// Parses assignment text; `path` names the file in errors and anchors relative paths.
     pub fn parse(text: &str, path: &Path) -> Result<Assignment, SceneError> {
         let line = |at: usize| text[..at.min(text.len())].matches('\n').count() + 1;
-        let raw: RawAssignment = toml::from_str(text).map_err(|e| {
-            let msg = e.message().trim().to_string();
-            let field = msg.split('`').nth(1).map(str::to_owned);
-            SceneError {
-                file: path.into(),
-                line: e.span().map(|s| line(s.start)),
-                field,
-                message: msg,
-            }
-        })?;
+        let raw: RawAssignment =
+            toml::from_str(text).map_err(|e| SceneError::from_toml(&e, text, path))?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let err = |span: std::ops::Range<usize>, field: &str, msg: String| {
             SceneError::new(path, Some(line(span.start)), Some(field), msg)

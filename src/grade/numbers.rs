@@ -77,16 +77,8 @@ impl Answers {
 
     pub fn parse(text: &str, path: &Path) -> Result<Answers, SceneError> {
         let line = |at: usize| text[..at.min(text.len())].matches('\n').count() + 1;
-        let raw: RawAnswers = toml::from_str(text).map_err(|e| {
-            let msg = e.message().trim().to_string();
-            let field = msg.split('`').nth(1).map(str::to_owned);
-            SceneError {
-                file: path.into(),
-                line: e.span().map(|s| line(s.start)),
-                field,
-                message: msg,
-            }
-        })?;
+        let raw: RawAnswers =
+            toml::from_str(text).map_err(|e| SceneError::from_toml(&e, text, path))?;
         let mut values = Vec::new();
         for (field, v) in
             Field::ALL

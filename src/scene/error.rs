@@ -35,6 +35,23 @@ impl SceneError {
     }
 }
 
+impl SceneError {
+    /// A TOML parse or shape error in `text` (the contents of `file`): the line from the error's
+    /// span, the field from serde's message, which names the key in backticks ("unknown field
+    /// `foo`", "missing field `eye`").
+    pub fn from_toml(e: &toml::de::Error, text: &str, file: &Path) -> Self {
+        let message = e.message().trim().to_string();
+        let field = message.split('`').nth(1).map(str::to_owned);
+        let line = e.span().map(|s| LineIndex::new(text).line(s.start));
+        SceneError {
+            file: file.to_path_buf(),
+            line,
+            field,
+            message,
+        }
+    }
+}
+
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.file.display())?;

@@ -53,18 +53,7 @@ pub fn parse_str(text: &str, path: &Path) -> Result<SceneFile, SceneError> {
         path,
         lines: LineIndex::new(text),
     };
-    let raw: RawFile = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| cx.lines.line(s.start));
-        let msg = e.message().trim().to_string();
-        // serde names the key in backticks ("unknown field `foo`", "missing field `eye`").
-        let field = msg.split('`').nth(1).map(str::to_owned);
-        SceneError {
-            file: path.to_path_buf(),
-            line,
-            field,
-            message: msg,
-        }
-    })?;
+    let raw: RawFile = toml::from_str(text).map_err(|e| SceneError::from_toml(&e, text, path))?;
     if !raw.segment.is_empty() {
         return cx.segments(raw).map(SceneFile::Segments);
     }

@@ -264,9 +264,4 @@ impl Scene {
         }
         (hi - lo).length().max(f64::MIN_POSITIVE)
     }
-
-    /// The material of a triangle.
-    pub fn material_of(&self, t: &Triangle) -> &Material {
-        &self.materials[t.material]
-    }
 }

@@ -51,67 +51,8 @@ pub fn paraboloid(cols: usize, rows: usize) -> Vec<[DVec3; 3]> {
 /// An icosphere of radius 1: the icosahedron subdivided `k` times (20 * 4^k triangles, each
 /// face's children contiguous, outward normals).
 pub fn icosphere(k: u32) -> Vec<[DVec3; 3]> {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let v: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let f = [
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let mut tris: Vec<[DVec3; 3]> = f.iter().map(|&[a, b, c]| [v[a], v[b], v[c]]).collect();
-    for _ in 0..k {
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for [a, b, c] in tris {
-            let (ab, bc, ca) = (
-                ((a + b) / 2.0).normalize(),
-                ((b + c) / 2.0).normalize(),
-                ((c + a) / 2.0).normalize(),
-            );
-            next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-        }
-        tris = next;
-    }
-    // Outward: SPEC's normal (P1-P3)x(P2-P3) must point away from the centre.
-    for t in &mut tris {
-        let n = (t[0] - t[2]).cross(t[1] - t[2]);
-        if n.dot(t[0] + t[1] + t[2]) < 0.0 {
-            t.swap(0, 1);
-        }
-    }
-    tris
+    let (v, f) = phong_oracle::bench::scenes::icosphere(k);
+    f.iter().map(|&[a, b, c]| [v[a], v[b], v[c]]).collect()
 }
 
 /// A small deterministic generator (xorshift64*), so benchmarks and ignored tests need no seeds file.
