@@ -140,13 +140,15 @@ struct Prepared {
 }
 
 /// Renders one row of tiles (`ty`) into `out` (the image rows of that tile row, full width).
+/// Returns the index in `out` of the first (row-major) pixel holding a non-finite value, if any.
 #[inline(always)]
 pub fn tile_row<const S: u8, const R: bool, const A: bool>(
     f: &Frame,
     ty: usize,
     out: &mut [[f64; 4]],
     buf: &mut TileBuf,
-) {
+) -> Option<usize> {
+    let mut bad: Option<usize> = None;
     let width = f.view.width as usize;
     let height = f.view.height as usize;
     let y0 = ty * TILE;
@@ -169,7 +171,9 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
         for pass in 0..passes {
             let s = [pass % k, pass / k];
             buf.depth.fill(f32::NEG_INFINITY);
-            buf.cov.fill(0.0);
+            if f.count {
+                buf.cov.fill(0.0);
+            }
             buf.id.fill(NONE);
             for j in 0..buf.tris.len() {
                 let (c, i) = buf.tris[j];
@@ -197,13 +201,14 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                         }
                         continue;
                     }
-                    let (r, g, b) = (
+                    let (r, g, b, id) = (
                         &buf.col[0][t.clone()],
                         &buf.col[1][t.clone()],
-                        &buf.col[2][t],
+                        &buf.col[2][t.clone()],
+                        &buf.id[t],
                     );
                     for (x, px) in row.iter_mut().enumerate() {
-                        *px = if cov[x] != 0.0 {
+                        *px = if id[x] != NONE {
                             [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
                         } else {
                             bgp
@@ -217,11 +222,11 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                     }
                 }
                 for i in 0..TILE * TILE {
-                    let c = buf.cov[i] != 0.0;
+                    let c = buf.id[i] != NONE;
                     for ch in 0..3 {
                         buf.acc[ch][i] += if c { buf.col[ch][i] } else { bg[ch] };
                     }
-                    buf.acc[3][i] += buf.cov[i];
+                    buf.acc[3][i] += if c { 1.0 } else { 0.0 };
                 }
             }
         }
@@ -240,8 +245,28 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 }
             }
         }
+        // The tile's pixels, just written (still in cache): any non-finite value? A branch-free
+        // fold over the exponent bits per row, then a search only in a row that has one.
+        for y in 0..th {
+            let at = y * width + x0;
+            let row = &out[at..at + tw];
+            let any = row
+                .iter()
+                .flatten()
+                .fold(0u64, |a, v| a | ((!v.to_bits() & EXP_MASK) == 0) as u64);
+            if any != 0 {
+                let x = row.iter().position(|p| p.iter().any(|v| !v.is_finite()));
+                if let Some(x) = x {
+                    bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
+                }
+            }
+        }
     }
+    bad
 }
+
+/// The exponent bits of an f64: all set for infinities and NaNs.
+const EXP_MASK: u64 = 0x7ff0_0000_0000_0000;
 
 /// Tile-local pixel (0, 0)'s sample, relative to the triangle's plane origin (virtual px).
 #[inline(always)]
@@ -419,7 +444,6 @@ fn samples(
         cov
     };
     store_u(&mut buf.id, base, pass, ids);
-    store(&mut buf.cov, base, pass, F8::ONE);
 }
 
 fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared {

@@ -30,7 +30,7 @@ pub const CHUNK: usize = 4096;
 /// attenuation, normalisation) must stay far from f32's 3.4e38.
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
-type TileRowFn = fn(&Frame, usize, &mut [[f64; 4]], &mut TileBuf);
+type TileRowFn = fn(&Frame, usize, &mut [[f64; 4]], &mut TileBuf) -> Option<usize>;
 type SourcesFn = fn(&Scene, &Shader, &[usize], &mut [SourceTri], Shading, bool);
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair.
@@ -44,7 +44,7 @@ macro_rules! entry {
     ($s:literal, $r:literal, $a:literal, $isa:expr) => {{
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
-        fn tile_avx2(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) {
+        fn tile_avx2(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a>(f, ty, out, b)
         }
         #[cfg(target_arch = "x86_64")]
@@ -59,7 +59,12 @@ macro_rules! entry {
         ) {
             prepare::<$s, $r, $a>(sc, sh, idx, out, o, has_o)
         }
-        fn tile_portable(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) {
+        fn tile_portable(
+            f: &Frame,
+            ty: usize,
+            out: &mut [[f64; 4]],
+            b: &mut TileBuf,
+        ) -> Option<usize> {
             tile_row::<$s, $r, $a>(f, ty, out, b)
         }
         fn src_portable(
@@ -207,6 +212,58 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
     flush(&mut batch, batch_mat, out);
 }
 
+type SetupFn = fn(&View, &[SourceTri], std::ops::Range<usize>, usize, usize) -> Chunk;
+
+/// Setup and binning of the source triangles `range` (z-buffer order: the scene's).
+#[inline(always)]
+fn setup_chunk(
+    view: &View,
+    sources: &[SourceTri],
+    range: std::ops::Range<usize>,
+    tx: usize,
+    ty: usize,
+) -> Chunk {
+    let mut tris = Vec::with_capacity(range.len());
+    for i in range {
+        let s = &sources[i];
+        if s.face == [0.0; 3] {
+            continue;
+        }
+        let v = [
+            ClipVertex {
+                c: view.clip(s.p[0]),
+                bary: [1.0, 0.0, 0.0],
+            },
+            ClipVertex {
+                c: view.clip(s.p[1]),
+                bary: [0.0, 1.0, 0.0],
+            },
+            ClipVertex {
+                c: view.clip(s.p[2]),
+                bary: [0.0, 0.0, 1.0],
+            },
+        ];
+        setup_polygon(view, i as u32, &v, &mut |t| tris.push(t));
+    }
+    bin(tris, tx, ty)
+}
+
+/// [`setup_chunk`] compiled for `isa` (the same IEEE operations either way: Rust never fuses a
+/// multiply and an add, so the snapped vertices and planes are the same bits).
+fn setup_fn(isa: Isa) -> SetupFn {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2(v: &View, s: &[SourceTri], r: std::ops::Range<usize>, tx: usize, ty: usize) -> Chunk {
+        setup_chunk(v, s, r, tx, ty)
+    }
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
+        Isa::Avx2 => |v, s, r, tx, ty| unsafe { avx2(v, s, r, tx, ty) },
+        _ => setup_chunk,
+    }
+}
+
 /// Renders with the given plan (see [`super::render`]).
 pub(crate) fn render_with(
     scene: &Scene,
@@ -236,19 +293,15 @@ pub(crate) fn render_with(
             distance: far,
         });
     }
-    match opts.threads {
+    let bad = match opts.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build()
             .map_err(|e| FastError::Threads(e.to_string()))?
             .install(|| render_inner(scene, opts, plan, count, &mut *img)),
         None => render_inner(scene, opts, plan, count, img),
-    }
-    if let Some(i) = img
-        .pixels
-        .iter()
-        .position(|p| p.iter().any(|v| !v.is_finite()))
-    {
+    };
+    if let Some(i) = bad {
         let w = img.width as usize;
         return Err(FastError::NonFinite {
             file: scene.path.clone(),
@@ -259,7 +312,15 @@ pub(crate) fn render_with(
     Ok(())
 }
 
-fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img: &mut Image) {
+/// Renders into `img`; returns the row-major index of the first pixel holding a non-finite
+/// value, if any (each tile checks its pixels as it writes them, while they are in cache).
+fn render_inner(
+    scene: &Scene,
+    opts: &FastOptions,
+    plan: &Plan,
+    count: bool,
+    img: &mut Image,
+) -> Option<usize> {
     let effects = &plan.effects;
     let shader = Shader::new(scene, effects, opts.force_general);
     let e = entry(plan.kernel, plan.isa);
@@ -298,34 +359,13 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
         bary,
     };
     let chunks: Vec<Chunk> = match plan.visibility {
-        Visibility::ZBuffer => (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let mut tris = Vec::new();
-                let end = ((c + 1) * CHUNK).min(n);
-                for (i, s) in sources.iter().enumerate().take(end).skip(c * CHUNK) {
-                    if s.face == [0.0; 3] {
-                        continue;
-                    }
-                    let v = [
-                        ClipVertex {
-                            c: view.clip(s.p[0]),
-                            bary: [1.0, 0.0, 0.0],
-                        },
-                        ClipVertex {
-                            c: view.clip(s.p[1]),
-                            bary: [0.0, 1.0, 0.0],
-                        },
-                        ClipVertex {
-                            c: view.clip(s.p[2]),
-                            bary: [0.0, 0.0, 1.0],
-                        },
-                    ];
-                    setup_polygon(&view, i as u32, &v, &mut |t| tris.push(t));
-                }
-                bin(tris, tx, ty)
-            })
-            .collect(),
+        Visibility::ZBuffer => {
+            let setup = setup_fn(plan.isa);
+            (0..n.div_ceil(CHUNK))
+                .into_par_iter()
+                .map(|c| setup(&view, &sources, c * CHUNK..((c + 1) * CHUNK).min(n), tx, ty))
+                .collect()
+        }
         Visibility::Bsp => {
             let order: Vec<Fragment> = painter_order(scene);
             order
@@ -380,13 +420,17 @@ fn render_inner(scene: &Scene, opts: &FastOptions, plan: &Plan, count: bool, img
     } else {
         ProgressBar::hidden()
     };
-    img.pixels
+    let bad = img
+        .pixels
         .par_chunks_mut(TILE * w)
         .enumerate()
-        .for_each(|(row, out)| {
+        .filter_map(|(row, out)| {
             // One set of tile buffers per worker thread, kept between frames.
-            TILE_BUF.with(|b| (e.tile_row)(&frame, row, out, &mut b.borrow_mut()));
+            let bad = TILE_BUF.with(|b| (e.tile_row)(&frame, row, out, &mut b.borrow_mut()));
             bar.inc(1);
-        });
+            bad.map(|i| row * TILE * w + i)
+        })
+        .min();
     bar.finish_and_clear();
+    bad
 }

@@ -197,6 +197,7 @@ pub struct RasterTri {
 
 /// Clips the polygon `poly` (camera-relative positions with source barycentrics; convex, planar)
 /// and emits its fan triangles through `emit`.
+#[inline(always)]
 pub fn setup_polygon(
     view: &View,
     source: u32,
@@ -299,6 +300,7 @@ fn round_i32(x: f64) -> i32 {
 
 /// The barycentric planes (c, a, b) of a triangle with raster vertices `r` relative to `o`:
 /// lambda_i(X, Y) = c + a (X - ox) + b (Y - oy).
+#[inline(always)]
 fn lambda_planes(r: [[f64; 2]; 3], o: [f64; 2]) -> Option<[[f64; 3]; 3]> {
     let area =
         (r[1][0] - r[0][0]) * (r[2][1] - r[0][1]) - (r[1][1] - r[0][1]) * (r[2][0] - r[0][0]);
@@ -306,20 +308,24 @@ fn lambda_planes(r: [[f64; 2]; 3], o: [f64; 2]) -> Option<[[f64; 3]; 3]> {
         return None;
     }
     let mut out = [[0.0; 3]; 3];
+    // One division: the planes carry f64 round-off (2^-53 relative per operation), far below the
+    // f32 rounding they are stored with.
+    let inv = 1.0 / area;
     for (i, plane) in out.iter_mut().enumerate() {
         // lambda_i = E_jk(p) / area, E_jk(p) = (k - j) x (p - j).
         let j = r[(i + 1) % 3];
         let k = r[(i + 2) % 3];
         let dx = k[0] - j[0];
         let dy = k[1] - j[1];
-        let a = -dy / area;
-        let b = dx / area;
-        let c = (dx * (o[1] - j[1]) - dy * (o[0] - j[0])) / area;
+        let a = -dy * inv;
+        let b = dx * inv;
+        let c = (dx * (o[1] - j[1]) - dy * (o[0] - j[0])) * inv;
         *plane = [c, a, b];
     }
     Some(out)
 }
 
+#[inline(always)]
 fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut(RasterTri)) {
     let mut r = [
         raster(view, &t[0].c),
@@ -349,9 +355,15 @@ fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut
         x1 = x1.max(p[0]);
         y1 = y1.max(p[1]);
     }
-    // Pixel x holds virtual samples x k + i + 1/2, i < k: conservative pixel range.
+    // Pixel x holds virtual samples x k + i + 1/2, i < k: conservative pixel range,
+    // floor(f / (256 k)) = floor(floor(f / 256) / k) (an arithmetic shift, then a division only
+    // when multi-sampling: a 64-bit division by a run-time k costs more than the rest of this
+    // block).
     let k = view.k as i64;
-    let px = |f: i32| (f as i64).div_euclid(SUBPIXEL * k);
+    let px = |f: i32| {
+        let v = (f as i64) >> SUBPIXEL_BITS;
+        if k == 1 { v } else { v.div_euclid(k) }
+    };
     let bbox = [
         px(x0).max(0),
         px(y0).max(0),
@@ -361,10 +373,7 @@ fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut
     if bbox[0] > bbox[2] || bbox[1] > bbox[3] {
         return;
     }
-    let origin = [
-        (x0 as i64).div_euclid(SUBPIXEL) as i32,
-        (y0 as i64).div_euclid(SUBPIXEL) as i32,
-    ];
+    let origin = [x0 >> SUBPIXEL_BITS, y0 >> SUBPIXEL_BITS];
     let o = [origin[0] as f64, origin[1] as f64];
     let snapped = v.map(|p| [p[0] as f64 / s, p[1] as f64 / s]);
     let snapped_area = area.unsigned_abs() as f64 / (s * s);

@@ -242,16 +242,25 @@ impl F8 {
     /// ln m = 2 (t + t^3/3 + t^5/5 + t^7/7 + t^9/9): |t| <= 0.1716, truncation < 3e-10.
     #[inline(always)]
     pub fn log2(self) -> F8 {
+        // Written as one lane-wise op per loop, with signed integer compares only (the inputs
+        // are positive, so their bits are positive as i32), so that each loop is one vector
+        // instruction: a single loop holding the whole computation was left scalar by LLVM.
+        let mut bits = [0i32; LANES];
+        for i in 0..LANES {
+            bits[i] = (self.0[i].to_bits() as i32).max(0x0080_0000);
+        }
+        let mut e = [0i32; LANES];
+        let mut mb = [0i32; LANES];
+        for i in 0..LANES {
+            // m >= sqrt(2): halve it (exponent bits 127 -> 126) and bump e.
+            let m = (bits[i] & 0x007f_ffff) | 0x3f80_0000;
+            let big = (m > 0x3fb5_04f3) as i32;
+            e[i] = ((bits[i] >> 23) & 0xff) - 127 + big;
+            mb[i] = m - (big << 23);
+        }
         let mut r = [0.0; LANES];
         for i in 0..LANES {
-            let bits = self.0[i].to_bits().max(0x0080_0000);
-            let mut e = ((bits >> 23) & 0xff) as i32 - 127;
-            let mut mb = (bits & 0x007f_ffff) | 0x3f80_0000;
-            // m >= sqrt(2): halve it (exponent bits 127 -> 126) and bump e.
-            let big = (mb > 0x3fb5_04f3) as u32;
-            mb -= big << 23;
-            e += big as i32;
-            let m = f32::from_bits(mb);
+            let m = f32::from_bits(mb[i] as u32);
             let t = (m - 1.0) / (m + 1.0);
             let t2 = t * t;
             let p = 1.0 / 9.0;
@@ -260,7 +269,7 @@ impl F8 {
             let p = p * t2 + 1.0 / 3.0;
             let p = p * t2 + 1.0;
             let ln_m = 2.0 * t * p;
-            r[i] = e as f32 + ln_m * std::f32::consts::LOG2_E;
+            r[i] = e[i] as f32 + ln_m * std::f32::consts::LOG2_E;
         }
         F8(r)
     }
@@ -269,11 +278,15 @@ impl F8 {
     /// 2^f = e^g, g = f ln 2, |g| <= 0.347, Taylor to g^7 (truncation < 5e-9).
     #[inline(always)]
     pub fn exp2(self) -> F8 {
+        let mut k = [0.0f32; LANES];
+        for i in 0..LANES {
+            let y = self.0[i].max(-127.0);
+            k[i] = (y - 0.5).floor() + 1.0; // round half up, k in [-127, 0]
+        }
         let mut r = [0.0; LANES];
         for i in 0..LANES {
             let y = self.0[i].max(-127.0);
-            let k = (y - 0.5).floor() + 1.0; // round half up, k in [-127, 0]
-            let g = (y - k) * std::f32::consts::LN_2;
+            let g = (y - k[i]) * std::f32::consts::LN_2;
             let p = 1.0 / 5040.0;
             let p = p * g + 1.0 / 720.0;
             let p = p * g + 1.0 / 120.0;
@@ -282,9 +295,11 @@ impl F8 {
             let p = p * g + 0.5;
             let p = p * g + 1.0;
             let p = p * g + 1.0;
-            let ki = k as i32;
-            let scale = f32::from_bits(((ki + 127).max(0) as u32) << 23);
-            r[i] = if ki < -126 { 0.0 } else { p * scale };
+            // 2^k from the bits of the integer k + 127 in [0, 127] (2^23 + m holds m in its low
+            // mantissa bits exactly), with no float-to-int cast: 0 for k = -127, which is below
+            // f32's normal range (the result is flushed to 0).
+            let m = (k[i] + (8_388_608.0 + 127.0)).to_bits() & 0xff;
+            r[i] = p * f32::from_bits(m << 23);
         }
         F8(r)
     }
