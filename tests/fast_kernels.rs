@@ -8,33 +8,7 @@ mod fast_support;
 use fast_support::*;
 use glam::DVec3;
 use phong_oracle::fast::{self, FastError, FastOptions, Isa};
-use phong_oracle::image_io::Image;
 use phong_oracle::scene::{Scene, Shading};
-
-/// Bit-for-bit equality, naming the first difference.
-fn same_bits(a: &Image, b: &Image) -> Result<(), String> {
-    if (a.width, a.height) != (b.width, b.height) {
-        return Err(format!(
-            "sizes {}x{} vs {}x{}",
-            a.width, a.height, b.width, b.height
-        ));
-    }
-    for (i, (p, q)) in a.pixels.iter().zip(&b.pixels).enumerate() {
-        for c in 0..4 {
-            if p[c].to_bits() != q[c].to_bits() {
-                return Err(format!(
-                    "pixel ({}, {}) channel {c}: expected {}, actual {}, difference {:e}, bound 0 (bit-identical)",
-                    i % a.width as usize,
-                    i / a.width as usize,
-                    p[c],
-                    q[c],
-                    (p[c] - q[c]).abs()
-                ));
-            }
-        }
-    }
-    Ok(())
-}
 
 fn sphere(material: &str, lights: &str, render: &str, shading: Shading) -> Scene {
     let s = scene(&format!(

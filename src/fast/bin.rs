@@ -17,6 +17,10 @@ pub fn tiles(width: u32, height: u32) -> (usize, usize) {
     )
 }
 
+/// Set in a bin item for a triangle that faces away from the eye ([`RasterTri::front`] false);
+/// the low 31 bits are the index in the chunk.
+pub const BACK: u32 = 1 << 31;
+
 /// Bins `tris` (already in draw order) into a CSR chunk over `tiles_x * tiles_y` tiles.
 pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
     let n = tiles_x * tiles_y;
@@ -47,7 +51,7 @@ pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
         for ty in y0..=y1 {
             for tx in x0..=x1 {
                 let slot = &mut fill[ty * tiles_x + tx];
-                items[*slot as usize] = i as u32;
+                items[*slot as usize] = i as u32 | if t.front { 0 } else { BACK };
                 *slot += 1;
             }
         }

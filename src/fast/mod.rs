@@ -61,6 +61,10 @@ pub struct FastOptions {
     /// Run the all-effects kernel instead of the one specialised to the scene (for tests and
     /// benchmarks: the two must give the same image).
     pub force_general: bool,
+    /// Z-buffer: rasterize every tile's triangles in draw order, without drawing front faces
+    /// first and without skipping triangles hidden behind them (for tests and benchmarks: the
+    /// two must give the same image).
+    pub draw_order: bool,
     /// Worker threads (None: rayon's global pool).
     pub threads: Option<usize>,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).

@@ -26,6 +26,7 @@
 // Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
 #![allow(clippy::needless_range_loop)]
 
+use super::bin::BACK;
 use super::kernels::{Shader, shade};
 use super::setup::{RasterTri, SUBPIXEL, View};
 use super::simd::{F8, I8, LANES, M8, V8};
@@ -55,7 +56,8 @@ pub struct SourceTri {
 #[derive(Debug, Default)]
 pub struct Chunk {
     pub tris: Vec<RasterTri>,
-    /// CSR bins: the triangles of tile t are `items[offsets[t]..offsets[t + 1]]`, in draw order.
+    /// CSR bins: the triangles of tile t are `items[offsets[t]..offsets[t + 1]]`, in draw order,
+    /// each an index into `tris` with [`super::bin::BACK`] set for a back-facing triangle.
     pub offsets: Vec<u32>,
     pub items: Vec<u32>,
 }
@@ -67,6 +69,8 @@ pub struct Frame<'a> {
     pub sources: &'a [SourceTri],
     pub chunks: &'a [Chunk],
     pub depth_test: bool,
+    /// Z-buffer in plain draw order (no front-first pass, no hierarchical rejection).
+    pub draw_order: bool,
     /// Coverage counting: alpha counts the triangles covering each sample (no depth test).
     pub count: bool,
     pub background: [f32; 3],
@@ -84,6 +88,13 @@ pub struct TileBuf {
     acc: [Vec<f32>; 4],
     /// The tile's triangles in draw order: (chunk, index in chunk).
     tris: Vec<(u32, u32)>,
+    /// Indices into `tris` of the front-facing triangles, then of the back-facing ones, each in
+    /// draw order (z-buffer visibility only).
+    front: Vec<u32>,
+    back: Vec<u32>,
+    /// Per 8 x 8 block of the tile: the farthest depth key it holds (`-inf` while any sample
+    /// of the block is empty).
+    hiz: [f32; (TILE / BLOCK) * (TILE / BLOCK)],
     /// Per entry of `tris`: index into `prepared` of its shading data, or `NONE` until first
     /// used in the shading phase (a 4-byte reset per triangle and pass instead of a whole
     /// `Prepared`; flat triangles never need one).
@@ -104,6 +115,9 @@ impl TileBuf {
             cov: v(),
             acc: [v(), v(), v(), v()],
             tris: Vec::new(),
+            front: Vec::new(),
+            back: Vec::new(),
+            hiz: [f32::NEG_INFINITY; (TILE / BLOCK) * (TILE / BLOCK)],
             prepared_at: Vec::new(),
             prepared: Vec::new(),
         }
@@ -160,13 +174,22 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
         let k = f.view.k as usize;
         let passes = k * k;
         buf.tris.clear();
+        buf.front.clear();
+        buf.back.clear();
         for (c, chunk) in f.chunks.iter().enumerate() {
             let (a, b) = (
                 chunk.offsets[tile] as usize,
                 chunk.offsets[tile + 1] as usize,
             );
-            buf.tris
-                .extend(chunk.items[a..b].iter().map(|&i| (c as u32, i)));
+            for &i in &chunk.items[a..b] {
+                let j = buf.tris.len() as u32;
+                buf.tris.push((c as u32, i & !BACK));
+                if i & BACK == 0 {
+                    buf.front.push(j);
+                } else {
+                    buf.back.push(j);
+                }
+            }
         }
         for pass in 0..passes {
             let s = [pass % k, pass / k];
@@ -175,10 +198,55 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 buf.cov.fill(0.0);
             }
             buf.id.fill(NONE);
-            for j in 0..buf.tris.len() {
-                let (c, i) = buf.tris[j];
-                let t = &f.chunks[c as usize].tris[i as usize];
-                visibility(f, t, j as u32, [x0, y0], [tw, th], s, buf);
+            let chunks = f.chunks;
+            let tri = |(c, i): (u32, u32)| &chunks[c as usize].tris[i as usize];
+            if f.depth_test && !f.draw_order {
+                // Front-facing triangles first, in draw order, then the back-facing ones, in
+                // draw order, each first tested against the farthest depth of the blocks it
+                // touches (skipped when nearer nowhere). The image is the draw-order z-buffer's
+                // (GL_LESS: the nearest key wins, ties keep the first drawn): a sample's winner
+                // is the triangle of largest key and, among equal keys, smallest draw index,
+                // whatever the order of processing, provided a later-processed triangle also
+                // takes a sample on an equal key when it was drawn earlier. Among the
+                // front-facing ones (processed in draw order) that never happens; a back-facing
+                // one uses that rule (`ORDERED` below). For a closed mesh seen from outside,
+                // most back faces are hidden behind front faces and cost a few comparisons.
+                for n in 0..buf.front.len() {
+                    let j = buf.front[n];
+                    visibility::<false>(
+                        f,
+                        tri(buf.tris[j as usize]),
+                        j,
+                        [x0, y0],
+                        [tw, th],
+                        s,
+                        buf,
+                    );
+                }
+                if !buf.back.is_empty() {
+                    far_depths(buf);
+                    for n in 0..buf.back.len() {
+                        let j = buf.back[n];
+                        let t = tri(buf.tris[j as usize]);
+                        if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
+                            visibility::<true>(f, t, j, [x0, y0], [tw, th], s, buf);
+                        }
+                    }
+                }
+            } else {
+                // Painter's order (the last drawn wins), coverage counting, and the z-buffer
+                // when asked for plain draw order.
+                for j in 0..buf.tris.len() as u32 {
+                    visibility::<false>(
+                        f,
+                        tri(buf.tris[j as usize]),
+                        j,
+                        [x0, y0],
+                        [tw, th],
+                        s,
+                        buf,
+                    );
+                }
             }
             if !f.count {
                 buf.prepared.clear();
@@ -192,7 +260,8 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 // buffers, so the loop is a straight f32 -> f64 widening store.
                 let bgp = [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0];
                 for y in 0..th {
-                    let row = &mut out[y * width + x0..y * width + x0 + tw];
+                    let at = y * width + x0;
+                    let row = &mut out[at..at + tw];
                     let t = y * TILE..y * TILE + tw;
                     let cov = &buf.cov[t.clone()];
                     if f.count {
@@ -207,12 +276,15 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                         &buf.col[2][t.clone()],
                         &buf.id[t],
                     );
-                    for (x, px) in row.iter_mut().enumerate() {
-                        *px = if id[x] != NONE {
+                    let px = |x: usize| {
+                        if id[x] != NONE {
                             [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
                         } else {
                             bgp
-                        };
+                        }
+                    };
+                    if let Some(x) = write_row_px(row, px) {
+                        bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
                     }
                 }
             } else {
@@ -233,36 +305,76 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
         if passes > 1 {
             let inv = 1.0 / passes as f64;
             for y in 0..th {
-                let row = &mut out[y * width + x0..y * width + x0 + tw];
-                for (x, px) in row.iter_mut().enumerate() {
+                let at = y * width + x0;
+                let px = |x: usize| {
                     let i = y * TILE + x;
-                    *px = [
+                    [
                         buf.acc[0][i] as f64 * inv,
                         buf.acc[1][i] as f64 * inv,
                         buf.acc[2][i] as f64 * inv,
                         buf.acc[3][i] as f64 * inv,
-                    ];
-                }
-            }
-        }
-        // The tile's pixels, just written (still in cache): any non-finite value? A branch-free
-        // fold over the exponent bits per row, then a search only in a row that has one.
-        for y in 0..th {
-            let at = y * width + x0;
-            let row = &out[at..at + tw];
-            let any = row
-                .iter()
-                .flatten()
-                .fold(0u64, |a, v| a | ((!v.to_bits() & EXP_MASK) == 0) as u64);
-            if any != 0 {
-                let x = row.iter().position(|p| p.iter().any(|v| !v.is_finite()));
-                if let Some(x) = x {
+                    ]
+                };
+                if let Some(x) = write_row_px(&mut out[at..at + tw], px) {
                     bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
                 }
             }
         }
     }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of x86_64. Orders the streaming stores of `write_row_px` before
+    // whatever follows (the image is read by other threads after the parallel loop).
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    };
     bad
+}
+
+/// Writes `px(x)` to `dst[x]` for every x and returns the first x whose value is not finite
+/// (checked on the values as they are stored, not read back). On x86-64 with a 16-byte-aligned
+/// row (what the allocator gives an f64 image), the pixels go out as streaming stores: the
+/// 32 MiB of a 1024 x 1024 image are written without first being read into the cache, and
+/// without evicting the triangles and bins the other tiles still need.
+#[inline(always)]
+fn write_row_px(dst: &mut [[f64; 4]], px: impl Fn(usize) -> [f64; 4]) -> Option<usize> {
+    let mut any = 0u64;
+    let n = dst.len();
+    #[cfg(target_arch = "x86_64")]
+    if (dst.as_ptr() as usize).is_multiple_of(16) {
+        use std::arch::x86_64::{_mm_set_pd, _mm_stream_pd};
+        let p = dst.as_mut_ptr() as *mut f64;
+        for x in 0..n {
+            let v = px(x);
+            any |= non_finite(v);
+            // SAFETY: x < dst.len(), so the four f64 at p + 4x are dst[x], borrowed mutably;
+            // p + 4x and p + 4x + 2 are 16-byte aligned (p is, and a pixel is 32 bytes).
+            unsafe {
+                _mm_stream_pd(p.add(4 * x), _mm_set_pd(v[1], v[0]));
+                _mm_stream_pd(p.add(4 * x + 2), _mm_set_pd(v[3], v[2]));
+            }
+        }
+        return (any != 0).then(|| first_non_finite(n, px));
+    }
+    for (x, d) in dst.iter_mut().enumerate() {
+        let v = px(x);
+        any |= non_finite(v);
+        *d = v;
+    }
+    (any != 0).then(|| first_non_finite(n, px))
+}
+
+/// 1 when any of `v` is infinite or NaN (all exponent bits set), else 0; branch-free.
+#[inline(always)]
+fn non_finite(v: [f64; 4]) -> u64 {
+    v.iter()
+        .fold(0, |a, x| a | ((!x.to_bits() & EXP_MASK) == 0) as u64)
+}
+
+#[cold]
+fn first_non_finite(n: usize, px: impl Fn(usize) -> [f64; 4]) -> usize {
+    (0..n)
+        .find(|&x| px(x).iter().any(|v| !v.is_finite()))
+        .unwrap_or(0)
 }
 
 /// The exponent bits of an f64: all set for infinities and NaNs.
@@ -278,9 +390,79 @@ fn plane_origin(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> (f6
     )
 }
 
-/// Visibility phase for one triangle: coverage, depth test, id and depth writes.
+/// Fills `buf.hiz`: per 8 x 8 block, the minimum (farthest) depth key over its samples.
 #[inline(always)]
-fn visibility(
+fn far_depths(buf: &mut TileBuf) {
+    let per_row = TILE / BLOCK;
+    for by in 0..per_row {
+        for bx in 0..per_row {
+            let mut m = F8::splat(f32::INFINITY);
+            for r in 0..BLOCK {
+                m = m.min(load(&buf.depth, (by * BLOCK + r) * TILE + bx * BLOCK));
+            }
+            buf.hiz[by * per_row + bx] = m.0.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+        }
+    }
+}
+
+/// Relative bound on the error of a depth key as the tiles compute it (`depth_row` in
+/// [`visibility`]) against the exact plane value: the row value is rounded to f32 once
+/// (2^-24 of its magnitude), the lane step once and its multiple once (2^-24 each of at most
+/// 8 |a|), and the sum once (2^-24): four roundings of magnitudes below
+/// M = |c| + 72 |a| + 64 |b|, hence at most 2^-22 M. Taken four times larger (2^-20 M): a
+/// triangle is skipped only when even then it is farther than every sample it could cover.
+const KEY_ERR_REL: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// True when `t` is strictly farther than every depth held in the blocks its bounding box
+/// touches in this tile, so that it can take no sample (nor tie any): the largest key it can
+/// have on a covered sample (the plane's maximum over the box, plus [`KEY_ERR_REL`]) is below
+/// each block's farthest depth. Depths only grow nearer afterwards, so the test stays valid.
+#[inline(always)]
+fn hidden(
+    f: &Frame,
+    t: &RasterTri,
+    org: [usize; 2],
+    size: [usize; 2],
+    s: [usize; 2],
+    hiz: &[f32; (TILE / BLOCK) * (TILE / BLOCK)],
+) -> bool {
+    let lx0 = (t.bbox[0] as i64 - org[0] as i64).max(0);
+    let ly0 = (t.bbox[1] as i64 - org[1] as i64).max(0);
+    let lx1 = (t.bbox[2] as i64 - org[0] as i64).min(size[0] as i64 - 1);
+    let ly1 = (t.bbox[3] as i64 - org[1] as i64).min(size[1] as i64 - 1);
+    if lx0 > lx1 || ly0 > ly1 {
+        return true; // no sample in this tile
+    }
+    let per_row = TILE / BLOCK;
+    let (bx0, bx1) = (lx0 as usize / BLOCK, lx1 as usize / BLOCK);
+    let (by0, by1) = (ly0 as usize / BLOCK, ly1 as usize / BLOCK);
+    let mut far = f32::INFINITY;
+    for by in by0..=by1 {
+        for bx in bx0..=bx1 {
+            far = far.min(hiz[by * per_row + bx]);
+        }
+    }
+    if far == f32::NEG_INFINITY {
+        return false;
+    }
+    let (px0, py0) = plane_origin(f, t, org, s);
+    let kf = f.view.k as f64;
+    let p = t.planes[3];
+    let kc = p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0;
+    let ka = p[1] as f64 * kf;
+    let kb = p[2] as f64 * kf;
+    let x = if ka > 0.0 { lx1 } else { lx0 } as f64;
+    let y = if kb > 0.0 { ly1 } else { ly0 } as f64;
+    let top = kc + ka * x + kb * y;
+    let m = kc.abs() + 72.0 * ka.abs() + 64.0 * kb.abs();
+    top + KEY_ERR_REL * m < far as f64
+}
+
+/// Visibility phase for one triangle: coverage, depth test, id and depth writes. `ORDERED`:
+/// the triangle is processed after triangles drawn later than itself, so it also takes a
+/// sample whose key equals the held one when the holder was drawn later (a larger id).
+#[inline(always)]
+fn visibility<const ORDERED: bool>(
     f: &Frame,
     t: &RasterTri,
     id: u32,
@@ -358,7 +540,7 @@ fn visibility(
                 cov = cov & (I8::splat(row[e]) + lane_e[e]).non_negative();
                 row[e] += edges[e].step_y;
             }
-            samples(f, buf, bx, y, cov, ids, depth_row);
+            samples::<ORDERED>(f, buf, bx, y, cov, ids, depth_row);
         }
         return;
     }
@@ -404,7 +586,7 @@ fn visibility(
                         }
                         m
                     };
-                    samples(f, buf, bx, y, cov, ids, depth_row);
+                    samples::<ORDERED>(f, buf, bx, y, cov, ids, depth_row);
                 }
             }
             bx += BLOCK;
@@ -417,7 +599,7 @@ fn visibility(
 /// which `cov` are covered: coverage count, or depth test (key from `depth_row`) then id,
 /// depth and coverage writes.
 #[inline(always)]
-fn samples(
+fn samples<const ORDERED: bool>(
     f: &Frame,
     buf: &mut TileBuf,
     bx: usize,
@@ -437,7 +619,14 @@ fn samples(
     }
     let pass = if f.depth_test {
         let key = depth_row(bx, y);
-        let pass = cov & key.gt(load(&buf.depth, base));
+        let held = load(&buf.depth, base);
+        let mut nearer = key.gt(held);
+        if ORDERED {
+            // Ids are draw-order indices below 2^31 wherever a key is held (an empty sample
+            // holds -inf, which every finite key beats): a signed compare is exact.
+            nearer = nearer | (key.eq(held) & ids.lt(load_u(&buf.id, base)));
+        }
+        let pass = cov & nearer;
         store(&mut buf.depth, base, pass, key);
         pass
     } else {
@@ -524,9 +713,9 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 if at == NONE {
                     let (c, i) = buf.tris[id as usize];
                     let t = &f.chunks[c as usize].tris[i as usize];
-                    let src = &f.sources[t.source as usize];
-                    if src.shading == Shading::Flat {
+                    if t.mode == Shading::Flat {
                         // One colour for the whole triangle: no planes, no attributes.
+                        let src = &f.sources[t.source as usize];
                         for ch in 0..3 {
                             colour[ch] = F8::select(m, F8::splat(src.colour[0][ch]), colour[ch]);
                         }
@@ -613,6 +802,15 @@ impl U8 {
     #[inline(always)]
     fn ne(self, v: u32) -> M8 {
         !self.eq(v)
+    }
+    /// Lane-wise `self < o` as signed 32-bit integers.
+    #[inline(always)]
+    fn lt(self, o: U8) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = -(((self.0[i] as i32) < (o.0[i] as i32)) as i32);
+        }
+        M8(r)
     }
 }
 

@@ -243,7 +243,7 @@ fn setup_chunk(
                 bary: [0.0, 0.0, 1.0],
             },
         ];
-        setup_polygon(view, i as u32, &v, &mut |t| tris.push(t));
+        setup_polygon(view, i as u32, s.shading, &v, &mut |t| tris.push(t));
     }
     bin(tris, tx, ty)
 }
@@ -381,7 +381,13 @@ fn render_inner(
                                 clip_vertex(fr.verts[k].0, b(k)),
                                 clip_vertex(fr.verts[k + 1].0, b(k + 1)),
                             ];
-                            setup_polygon(&view, fr.source, &v, &mut |t| tris.push(t));
+                            setup_polygon(
+                                &view,
+                                fr.source,
+                                sources[fr.source as usize].shading,
+                                &v,
+                                &mut |t| tris.push(t),
+                            );
                         }
                     }
                     bin(tris, tx, ty)
@@ -398,6 +404,7 @@ fn render_inner(
         sources: &sources,
         chunks: &chunks,
         depth_test: plan.visibility == Visibility::ZBuffer && !count,
+        draw_order: opts.draw_order,
         count,
         background: bg,
         tiles_x: tx,

@@ -24,7 +24,7 @@
 //! higher, whose sample centres are exactly the k x k stratified grid of SPEC section 1; pass
 //! (i, j) of a pixel tile evaluates virtual sample (x k + i, y k + j).
 
-use crate::scene::{Camera, Projection};
+use crate::scene::{Camera, Projection, Shading};
 use glam::DVec3;
 
 /// Subpixel bits of snapped coordinates.
@@ -193,6 +193,14 @@ pub struct RasterTri {
     pub bary: [[f32; 3]; 3],
     /// Index of the source triangle in `scene.triangles`.
     pub source: u32,
+    /// The source triangle's shading mode (here so that the tiles need not read the source
+    /// triangle to learn that a flat one needs no interpolation).
+    pub mode: Shading,
+    /// Faces the eye: the SPEC face normal (P1 - P3) x (P2 - P3) points toward it, i.e. the
+    /// triangle winds counter-clockwise on screen (y up), negatively in y-down raster space.
+    /// Both windings are drawn alike (no culling); the tiles only use this to rasterize likely
+    /// occluders first (see `raster`).
+    pub front: bool,
 }
 
 /// Clips the polygon `poly` (camera-relative positions with source barycentrics; convex, planar)
@@ -201,6 +209,7 @@ pub struct RasterTri {
 pub fn setup_polygon(
     view: &View,
     source: u32,
+    mode: Shading,
     verts: &[ClipVertex],
     emit: &mut impl FnMut(RasterTri),
 ) {
@@ -217,7 +226,13 @@ pub fn setup_polygon(
     }
     if or == 0 {
         for i in 1..n.saturating_sub(1) {
-            triangle(view, source, [&verts[0], &verts[i], &verts[i + 1]], emit);
+            triangle(
+                view,
+                source,
+                mode,
+                [&verts[0], &verts[i], &verts[i + 1]],
+                emit,
+            );
         }
         return;
     }
@@ -260,7 +275,7 @@ pub fn setup_polygon(
         }
     }
     for i in 1..len - 1 {
-        triangle(view, source, [&a[0], &a[i], &a[i + 1]], emit);
+        triangle(view, source, mode, [&a[0], &a[i], &a[i + 1]], emit);
     }
 }
 
@@ -281,20 +296,18 @@ fn snap(r: [f64; 2]) -> [i32; 2] {
 }
 
 /// `x.round() as i32` (half away from zero, saturating, NaN to 0) without the libm call that
-/// `f64::round` compiles to on baseline x86_64 (no SSE4.1 `roundsd`), which showed in profiles.
-/// Exact: `t = x as i64` truncates (saturating), and `x - t` is exact for |x| < 2^52 (beyond it x
-/// is an integer and the fraction is 0 or, when saturated, of the sign that keeps saturating).
+/// `f64::round` compiles to on baseline x86_64 (no SSE4.1 `roundsd`), and without branches
+/// (which mispredicted often enough to show in profiles). Exact: x is first clamped to
+/// +-2^40 (beyond i32 either way, so the final clamp gives the same answer; NaN stays NaN and
+/// casts to 0, whose fraction compares false both ways); `t = x as i64` truncates, and
+/// `x - t` is exact for |x| < 2^52.
 #[inline]
 fn round_i32(x: f64) -> i32 {
+    const LIM: f64 = (1u64 << 40) as f64;
+    let x = x.clamp(-LIM, LIM);
     let t = x as i64;
     let frac = x - t as f64;
-    let r = if frac >= 0.5 {
-        t.saturating_add(1)
-    } else if frac <= -0.5 {
-        t.saturating_sub(1)
-    } else {
-        t
-    };
+    let r = t + (frac >= 0.5) as i64 - (frac <= -0.5) as i64;
     r.clamp(i32::MIN as i64, i32::MAX as i64) as i32
 }
 
@@ -326,7 +339,13 @@ fn lambda_planes(r: [[f64; 2]; 3], o: [f64; 2]) -> Option<[[f64; 3]; 3]> {
 }
 
 #[inline(always)]
-fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut(RasterTri)) {
+fn triangle(
+    view: &View,
+    source: u32,
+    mode: Shading,
+    t: [&ClipVertex; 3],
+    emit: &mut impl FnMut(RasterTri),
+) {
     let mut r = [
         raster(view, &t[0].c),
         raster(view, &t[1].c),
@@ -422,6 +441,8 @@ fn triangle(view: &View, source: u32, t: [&ClipVertex; 3], emit: &mut impl FnMut
         planes,
         bary: [t[0].bary, t[1].bary, t[2].bary],
         source,
+        mode,
+        front: area < 0,
     });
 }
 

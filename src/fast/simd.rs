@@ -199,6 +199,15 @@ impl F8 {
     }
 
     #[inline(always)]
+    pub fn eq(self, o: F8) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = mask(self.0[i] == o.0[i]);
+        }
+        M8(r)
+    }
+
+    #[inline(always)]
     pub fn gt(self, o: F8) -> M8 {
         let mut r = [0; LANES];
         for i in 0..LANES {

@@ -3,8 +3,34 @@
 #![allow(dead_code)]
 
 use glam::DVec3;
+use phong_oracle::image_io::Image;
 use phong_oracle::scene::{self, Scene, SceneFile, Shading, Triangle};
 use std::path::Path;
+
+/// Bit-for-bit equality, naming the first difference.
+pub fn same_bits(a: &Image, b: &Image) -> Result<(), String> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(format!(
+            "sizes {}x{} vs {}x{}",
+            a.width, a.height, b.width, b.height
+        ));
+    }
+    for (i, (p, q)) in a.pixels.iter().zip(&b.pixels).enumerate() {
+        for c in 0..4 {
+            if p[c].to_bits() != q[c].to_bits() {
+                return Err(format!(
+                    "pixel ({}, {}) channel {c}: expected {}, actual {}, difference {:e}, bound 0 (bit-identical)",
+                    i % a.width as usize,
+                    i / a.width as usize,
+                    p[c],
+                    q[c],
+                    (p[c] - q[c]).abs()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
 
 /// Parses scene text (panics with the error: test input is ours).
 pub fn scene(text: &str) -> Scene {
