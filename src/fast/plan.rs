@@ -6,6 +6,7 @@ use super::kernels::KernelId;
 use super::raster::TILE;
 use super::simd::Isa;
 use crate::scene::{Effects, Scene, Shading, Visibility};
+use rayon::prelude::*;
 use std::fmt;
 
 /// What [`super::render`] will do for a scene and options.
@@ -39,11 +40,25 @@ pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
     } else {
         specialised
     };
-    let mut shading_counts = [0; 3];
-    for t in &scene.triangles {
-        let s = opts.shading.unwrap_or(t.shading);
-        shading_counts[s as usize] += 1;
-    }
+    let shading_counts = match opts.shading {
+        Some(s) => {
+            let mut c = [0; 3];
+            c[s as usize] = scene.triangles.len();
+            c
+        }
+        // In parallel: a pass over a large scene's triangles costs as much as a small frame.
+        None => scene
+            .triangles
+            .par_chunks(4096)
+            .map(|c| {
+                let mut n = [0; 3];
+                for t in c {
+                    n[t.shading as usize] += 1;
+                }
+                n
+            })
+            .reduce(|| [0; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]),
+    };
     let spp = opts.spp.unwrap_or(scene.render.samples_per_pixel);
     let k = (spp as f64).sqrt().round() as u32;
     let c = &scene.camera;

@@ -635,6 +635,7 @@ fn samples<const ORDERED: bool>(
     store_u(&mut buf.id, base, pass, ids);
 }
 
+#[inline(always)]
 fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared {
     let src = &f.sources[t.source as usize];
     let (px0, py0) = plane_origin(f, t, org, s);

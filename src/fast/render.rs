@@ -114,6 +114,40 @@ fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
+/// Shading requests, batched: (slot in `out`, colour slot, position, normal).
+type Batch = Vec<(usize, usize, [f32; 3], [f32; 3])>;
+
+/// Shades a batch of up to eight vertex or face requests of material `mat` with the
+/// specialised kernel and stores the colours (a function, not a closure, so that it is
+/// inlined into, and compiled for, the instruction set of its caller).
+#[inline(always)]
+fn flush<const S: u8, const R: bool, const A: bool>(
+    sh: &Shader,
+    batch: &mut Batch,
+    mat: u32,
+    out: &mut [SourceTri],
+) {
+    if batch.is_empty() {
+        return;
+    }
+    let mut p = V8::splat([0.0; 3]);
+    let mut n = V8::splat([0.0, 0.0, 1.0]);
+    for (l, (_, _, bp, bn)) in batch.iter().enumerate() {
+        p.x.0[l] = bp[0];
+        p.y.0[l] = bp[1];
+        p.z.0[l] = bp[2];
+        n.x.0[l] = bn[0];
+        n.y.0[l] = bn[1];
+        n.z.0[l] = bn[2];
+    }
+    let m: &MaterialF = &sh.materials[mat as usize];
+    let c: [F8; 3] = shade::<S, R, A>(sh, m, p, n, V8::splat([0.0, 0.0, 1.0]));
+    for (l, &(slot, cs, _, _)) in batch.iter().enumerate() {
+        out[slot].colour[cs] = [c[0].0[l], c[1].0[l], c[2].0[l]];
+    }
+    batch.clear();
+}
+
 /// Builds the [`SourceTri`]s of the triangles `idx` (zero-area ones get a zero face normal and
 /// are never drawn): camera-relative positions, normals, and the colours of flat and Gouraud
 /// triangles, shaded eight at a time by the specialised kernel.
@@ -150,30 +184,8 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
     }
     // Shading requests: (slot in `out`, colour slot, position, normal), batched by material.
     let provoking = scene.render.flat_color == FlatColor::ProvokingVertex;
-    let mut batch: Vec<(usize, usize, [f32; 3], [f32; 3])> = Vec::with_capacity(LANES);
+    let mut batch: Batch = Vec::with_capacity(LANES);
     let mut batch_mat = u32::MAX;
-    let flush =
-        |batch: &mut Vec<(usize, usize, [f32; 3], [f32; 3])>, mat: u32, out: &mut [SourceTri]| {
-            if batch.is_empty() {
-                return;
-            }
-            let mut p = V8::splat([0.0; 3]);
-            let mut n = V8::splat([0.0, 0.0, 1.0]);
-            for (l, (_, _, bp, bn)) in batch.iter().enumerate() {
-                p.x.0[l] = bp[0];
-                p.y.0[l] = bp[1];
-                p.z.0[l] = bp[2];
-                n.x.0[l] = bn[0];
-                n.y.0[l] = bn[1];
-                n.z.0[l] = bn[2];
-            }
-            let m: &MaterialF = &sh.materials[mat as usize];
-            let c: [F8; 3] = shade::<S, R, A>(sh, m, p, n, V8::splat([0.0, 0.0, 1.0]));
-            for (l, &(slot, cs, _, _)) in batch.iter().enumerate() {
-                out[slot].colour[cs] = [c[0].0[l], c[1].0[l], c[2].0[l]];
-            }
-            batch.clear();
-        };
     for slot in 0..out.len() {
         let s = out[slot];
         if s.face == [0.0; 3] || s.shading == Shading::Phong {
@@ -203,13 +215,13 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
             // One vertex normal evaluated alone: the face normal where it has zero length.
             let n = if n == [0.0; 3] { s.face } else { n };
             if s.material != batch_mat || batch.len() == LANES {
-                flush(&mut batch, batch_mat, out);
+                flush::<S, R, A>(sh, &mut batch, batch_mat, out);
                 batch_mat = s.material;
             }
             batch.push((slot, cs, p, n));
         }
     }
-    flush(&mut batch, batch_mat, out);
+    flush::<S, R, A>(sh, &mut batch, batch_mat, out);
 }
 
 type SetupFn = fn(&View, &[SourceTri], std::ops::Range<usize>, usize, usize) -> Chunk;
@@ -277,16 +289,19 @@ pub(crate) fn render_with(
         return Err(FastError::Spp(spp));
     }
     let eye = scene.camera.eye;
+    let dist = |p: DVec3| (p - eye).abs().max_element();
+    let lights = scene.lights.iter().filter_map(|l| match l {
+        crate::scene::Light::Point { position, .. } => Some(dist(*position)),
+        _ => None,
+    });
+    // In parallel chunks: a pass over every vertex of the scene, as long as a frame's setup
+    // would be if it ran on one core.
     let far = scene
         .triangles
-        .iter()
-        .flat_map(|t| t.p)
-        .chain(scene.lights.iter().filter_map(|l| match l {
-            crate::scene::Light::Point { position, .. } => Some(*position),
-            _ => None,
-        }))
-        .map(|p| (p - eye).abs().max_element())
-        .fold(0.0, f64::max);
+        .par_chunks(CHUNK)
+        .map(|c| c.iter().flat_map(|t| t.p).map(dist).fold(0.0, f64::max))
+        .reduce(|| 0.0, f64::max)
+        .max(lights.fold(0.0, f64::max));
     if far > MAX_RELATIVE_COORD {
         return Err(FastError::OutOfRange {
             file: scene.path.clone(),
