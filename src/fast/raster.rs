@@ -29,7 +29,7 @@
 use super::bin::BACK;
 use super::kernels::{Shader, shade};
 use super::setup::{RasterTri, SUBPIXEL, View};
-use super::simd::{F8, I8, LANES, M8, V8};
+use super::simd::{F8, I8, J8, LANES, M8, V8};
 use crate::scene::Shading;
 
 /// Tile side in pixels.
@@ -38,7 +38,10 @@ pub const TILE: usize = 64;
 pub const BLOCK: usize = 8;
 
 /// What the tiles read about each source triangle (index = index in `scene.triangles`).
+/// In C order, what the per-pixel shading of a Phong triangle reads first (its first 92
+/// bytes, which [`prefetch_source`] asks for ahead of use), the vertex colours last.
 #[derive(Debug, Clone, Copy)]
+#[repr(C)]
 pub struct SourceTri {
     /// Camera-relative positions.
     pub p: [[f32; 3]; 3],
@@ -46,10 +49,32 @@ pub struct SourceTri {
     pub n: [[f32; 3]; 3],
     /// Unit face normal (P1 - P3) x (P2 - P3).
     pub face: [f32; 3],
-    /// Gouraud: the three vertex colours; flat: the colour in slot 0.
-    pub colour: [[f32; 3]; 3],
     pub material: u32,
     pub shading: Shading,
+    /// Gouraud: the three vertex colours; flat: the colour in slot 0.
+    pub colour: [[f32; 3]; 3],
+}
+
+/// Asks the memory system for the shading data of `src` now, while the tile still rasterizes:
+/// the source triangles are read in the shading phase at scattered addresses (a tile's
+/// triangles are a sparse subset of the scene's), and each first read was a cache miss that
+/// stalled the pixel loop. A hint only: it changes no result.
+#[inline(always)]
+fn prefetch_source(src: &SourceTri) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = src as *const SourceTri as *const i8;
+        // SAFETY: prefetching is a hint that never faults; the addresses are inside `*src`
+        // (offsets below size_of::<SourceTri>() = 128).
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.add(60));
+            _mm_prefetch::<_MM_HINT_T0>(p.add(91));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = src;
 }
 
 /// Binned setup results of one run of consecutive primitives.
@@ -211,17 +236,14 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 // front-facing ones (processed in draw order) that never happens; a back-facing
                 // one uses that rule (`ORDERED` below). For a closed mesh seen from outside,
                 // most back faces are hidden behind front faces and cost a few comparisons.
+                let sources = f.sources;
                 for n in 0..buf.front.len() {
                     let j = buf.front[n];
-                    visibility::<false>(
-                        f,
-                        tri(buf.tris[j as usize]),
-                        j,
-                        [x0, y0],
-                        [tw, th],
-                        s,
-                        buf,
-                    );
+                    let t = tri(buf.tris[j as usize]);
+                    if t.mode != Shading::Flat {
+                        prefetch_source(&sources[t.source as usize]);
+                    }
+                    visibility::<false>(f, t, j, [x0, y0], [tw, th], s, buf);
                 }
                 if !buf.back.is_empty() {
                     far_depths(buf);
@@ -229,6 +251,9 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                         let j = buf.back[n];
                         let t = tri(buf.tris[j as usize]);
                         if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
+                            if t.mode != Shading::Flat {
+                                prefetch_source(&sources[t.source as usize]);
+                            }
                             visibility::<true>(f, t, j, [x0, y0], [tw, th], s, buf);
                         }
                     }
@@ -534,6 +559,34 @@ fn visibility<const ORDERED: bool>(
         for e in 0..3 {
             row[e] = edges[e].e0 + bx as i64 * edges[e].step_x + ly0 as i64 * edges[e].step_y;
         }
+        // The edge values over the window (8 samples by the box's rows) are at most
+        // |E(first)| + 7 |step_x| + rows |step_y| in magnitude (E is linear): when that is below
+        // 2^30 for all three edges, the same integers are computed in 32-bit lanes, eight to a
+        // register instead of four, with no 64-to-32-bit mask packing. Exact either way.
+        let rows = (ly1 - ly0) as i64;
+        let fits = (0..3).all(|e| {
+            row[e].abs() + (LANES as i64 - 1) * edges[e].step_x.abs() + rows * edges[e].step_y.abs()
+                < 1 << 30
+        });
+        if fits {
+            let mut r32 = [0i32; 3];
+            let mut step = [0i32; 3];
+            let mut lanes = [J8::splat(0); 3];
+            for e in 0..3 {
+                r32[e] = row[e] as i32;
+                step[e] = edges[e].step_y as i32;
+                lanes[e] = J8::ramp(0, edges[e].step_x as i32);
+            }
+            for y in ly0..=ly1 {
+                let mut cov = valid_x;
+                for e in 0..3 {
+                    cov = cov & (J8::splat(r32[e]) + lanes[e]).non_negative();
+                    r32[e] += step[e];
+                }
+                samples::<ORDERED>(f, buf, bx, y, cov, ids, depth_row);
+            }
+            return;
+        }
         for y in ly0..=ly1 {
             let mut cov = valid_x;
             for e in 0..3 {
@@ -705,11 +758,12 @@ fn shading<const S: u8, const R: bool, const A: bool>(
             let mut face = V8::splat([0.0; 3]);
             let mut phong = M8::NONE;
             let mut phong_mat = u32::MAX;
-            while left.any() {
-                let lane = (0..LANES).find(|&l| left.lane(l)).unwrap_or(0);
-                let id = ids.0[lane];
+            let mut left_bits = left.bits();
+            while left_bits != 0 {
+                let id = ids.0[left_bits.trailing_zeros() as usize];
                 let m = ids.eq(id) & left;
                 left = left & !m;
+                left_bits &= !m.bits();
                 let mut at = buf.prepared_at[id as usize];
                 if at == NONE {
                     let (c, i) = buf.tris[id as usize];

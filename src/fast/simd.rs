@@ -28,6 +28,50 @@ pub struct F8(pub [f32; LANES]);
 #[repr(C, align(32))]
 pub struct M8(pub [i32; LANES]);
 
+/// Eight i32 lanes (edge-function values known to be below 2^30 in magnitude).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct J8(pub [i32; LANES]);
+
+impl J8 {
+    /// `base + i * step` in lane i (the caller guarantees no overflow).
+    #[inline(always)]
+    pub fn ramp(base: i32, step: i32) -> J8 {
+        let mut r = [0; LANES];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = base + i as i32 * step;
+        }
+        J8(r)
+    }
+
+    #[inline(always)]
+    pub fn splat(v: i32) -> J8 {
+        J8([v; LANES])
+    }
+
+    /// Lanes >= 0.
+    #[inline(always)]
+    pub fn non_negative(self) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = !(self.0[i] >> 31);
+        }
+        M8(r)
+    }
+}
+
+impl Add for J8 {
+    type Output = J8;
+    #[inline(always)]
+    fn add(self, o: J8) -> J8 {
+        let mut r = self.0;
+        for i in 0..LANES {
+            r[i] = self.0[i] + o.0[i];
+        }
+        J8(r)
+    }
+}
+
 /// Eight i64 lanes (edge-function values).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(64))]
@@ -97,6 +141,16 @@ impl M8 {
     #[inline(always)]
     pub fn all(self) -> bool {
         self.0.iter().fold(-1, |a, &b| a & b) == -1
+    }
+
+    /// Bit i set where lane i is (a `movemask`).
+    #[inline(always)]
+    pub fn bits(self) -> u32 {
+        let mut b = 0;
+        for i in 0..LANES {
+            b |= ((self.0[i] as u32) >> 31) << i;
+        }
+        b
     }
 
     #[inline(always)]
@@ -449,6 +503,18 @@ mod tests {
             }
         }
         assert!(worst > 0.0);
+    }
+
+    #[test]
+    fn narrow_edge_sign_test_and_movemask_are_exact() {
+        let v = J8([i32::MIN, -(1 << 30), -1, 0, 1, 1 << 30, i32::MAX, -7]);
+        let m = v.non_negative();
+        let want = [false, false, false, true, true, true, true, false];
+        for i in 0..LANES {
+            assert_eq!(m.lane(i), want[i], "lane {i}: {}", v.0[i]);
+        }
+        assert_eq!(m.bits(), 0b0111_1000);
+        assert_eq!(J8::ramp(-3, 2).0, [-3, -1, 1, 3, 5, 7, 9, 11]);
     }
 
     #[test]
