@@ -224,20 +224,15 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
     flush::<S, R, A>(sh, &mut batch, batch_mat, out);
 }
 
-type SetupFn = fn(&View, &[SourceTri], std::ops::Range<usize>, usize, usize) -> Chunk;
+type SetupFn = fn(&View, &[SourceTri], usize, usize, usize) -> Chunk;
 
-/// Setup and binning of the source triangles `range` (z-buffer order: the scene's).
+/// Setup and binning of `sources`, the source triangles `first..first + sources.len()`
+/// (z-buffer order: the scene's).
 #[inline(always)]
-fn setup_chunk(
-    view: &View,
-    sources: &[SourceTri],
-    range: std::ops::Range<usize>,
-    tx: usize,
-    ty: usize,
-) -> Chunk {
-    let mut tris = Vec::with_capacity(range.len());
-    for i in range {
-        let s = &sources[i];
+fn setup_chunk(view: &View, sources: &[SourceTri], first: usize, tx: usize, ty: usize) -> Chunk {
+    let mut tris = Vec::with_capacity(sources.len());
+    for (k, s) in sources.iter().enumerate() {
+        let i = first + k;
         if s.face == [0.0; 3] {
             continue;
         }
@@ -265,13 +260,13 @@ fn setup_chunk(
 fn setup_fn(isa: Isa) -> SetupFn {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn avx2(v: &View, s: &[SourceTri], r: std::ops::Range<usize>, tx: usize, ty: usize) -> Chunk {
-        setup_chunk(v, s, r, tx, ty)
+    fn avx2(v: &View, s: &[SourceTri], first: usize, tx: usize, ty: usize) -> Chunk {
+        setup_chunk(v, s, first, tx, ty)
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
-        Isa::Avx2 => |v, s, r, tx, ty| unsafe { avx2(v, s, r, tx, ty) },
+        Isa::Avx2 => |v, s, first, tx, ty| unsafe { avx2(v, s, first, tx, ty) },
         _ => setup_chunk,
     }
 }
@@ -342,45 +337,42 @@ fn render_inner(
     let view = View::new(&scene.camera, plan.k);
     let (tx, ty) = tiles(scene.camera.width, scene.camera.height);
 
-    // 1. Source triangles.
+    // 1. Source triangles and, for the z-buffer, their setup and binning in the same parallel
+    // chunk (while the chunk's sources are in cache), in chunks of primitives in draw order.
     let n = scene.triangles.len();
-    let mut sources = vec![
-        SourceTri {
-            p: [[0.0; 3]; 3],
-            n: [[0.0; 3]; 3],
-            face: [0.0; 3],
-            colour: [[0.0; 3]; 3],
-            material: 0,
-            shading: Shading::Flat,
-        };
-        n
-    ];
     let (ov, has_ov) = match opts.shading {
         Some(s) => (s, true),
         None => (Shading::Flat, false),
     };
-    sources
+    let zbuffer = plan.visibility == Visibility::ZBuffer;
+    let setup = setup_fn(plan.isa);
+    let blank = SourceTri {
+        p: [[0.0; 3]; 3],
+        n: [[0.0; 3]; 3],
+        face: [0.0; 3],
+        material: 0,
+        shading: Shading::Flat,
+        colour: [[0.0; 3]; 3],
+    };
+    let mut sources = vec![blank; n];
+    let zchunks: Vec<Chunk> = sources
         .par_chunks_mut(CHUNK)
         .enumerate()
-        .for_each(|(c, out)| {
+        .filter_map(|(c, out)| {
             let idx: Vec<usize> = (c * CHUNK..c * CHUNK + out.len()).collect();
-            (e.sources)(scene, &shader, &idx, out, ov, has_ov)
-        });
+            (e.sources)(scene, &shader, &idx, out, ov, has_ov);
+            zbuffer.then(|| setup(&view, out, c * CHUNK, tx, ty))
+        })
+        .collect();
 
-    // 2. Setup and binning, in chunks of primitives in draw order.
+    // 2. Painter's order: setup and binning of the BSP fragments.
     let eye = scene.camera.eye;
     let clip_vertex = |p: DVec3, bary: [f32; 3]| ClipVertex {
         c: view.clip(f3(p - eye)),
         bary,
     };
     let chunks: Vec<Chunk> = match plan.visibility {
-        Visibility::ZBuffer => {
-            let setup = setup_fn(plan.isa);
-            (0..n.div_ceil(CHUNK))
-                .into_par_iter()
-                .map(|c| setup(&view, &sources, c * CHUNK..((c + 1) * CHUNK).min(n), tx, ty))
-                .collect()
-        }
+        Visibility::ZBuffer => zchunks,
         Visibility::Bsp => {
             let order: Vec<Fragment> = painter_order(scene);
             order
