@@ -1,7 +1,8 @@
 //! Renders the 81,920-triangle Phong icosphere at 1024 x 1024 N times into a reused image and
 //! prints the mean time per frame: a small binary to profile (`perf record -g`).
 //!
-//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat]`
+//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [fresh]`
+//! (`fresh`: a new image per frame, as `fast::render` makes, instead of a reused one).
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
@@ -23,10 +24,18 @@ fn main() {
     let opts = FastOptions::default();
     let mut img = Image::new(0, 0, [0.0; 4]);
     fast::render_into(&s, &opts, &mut img).expect("render");
+    let fresh = args.next().as_deref() == Some("fresh");
     let t = Instant::now();
     for _ in 0..frames {
-        fast::render_into(&s, &opts, &mut img).expect("render");
+        if fresh {
+            img = fast::render(&s, &opts).expect("render");
+        } else {
+            fast::render_into(&s, &opts, &mut img).expect("render");
+        }
     }
     let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
-    println!("{ms:.2} ms per frame ({frames} frames, {sh:?})");
+    println!(
+        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} image)",
+        if fresh { "fresh" } else { "reused" }
+    );
 }

@@ -423,6 +423,7 @@ fn render_inner(
         || img.pixels.len() != npx
     {
         *img = Image::new(scene.camera.width, scene.camera.height, [0.0; 4]);
+        advise_huge_pages(&img.pixels);
     }
     let bar = if opts.progress {
         let b = ProgressBar::with_draw_target(Some(ty as u64), ProgressDrawTarget::stderr());
@@ -447,4 +448,27 @@ fn render_inner(
         .min();
     bar.finish_and_clear();
     bad
+}
+
+/// Asks Linux to back a fresh image with 2 MiB pages before its first write (a hint: failure
+/// changes nothing). A zeroed 32 MiB image is untouched mapped memory, and writing it first
+/// costs a page fault per 4 KiB page: 8,192 faults, which on this project's virtual machines
+/// took about as long as drawing the frame (`cargo bench --bench fast -- membw`); 2 MiB pages
+/// need 16.
+fn advise_huge_pages<T>(v: &[T]) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let start = (v.as_ptr() as usize).next_multiple_of(PAGE);
+        let end = (v.as_ptr() as usize + std::mem::size_of_val(v)) & !(PAGE - 1);
+        if end > start {
+            // SAFETY: [start, end) is page-aligned and inside the allocation of `v`;
+            // MADV_HUGEPAGE only changes how the kernel backs it, never its contents.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
