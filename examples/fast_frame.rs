@@ -1,8 +1,14 @@
-//! Renders the 81,920-triangle Phong icosphere at 1024 x 1024 N times into a reused image and
-//! prints the mean time per frame: a small binary to profile (`perf record -g`).
+//! Renders an 81,920-triangle icosphere at 1024 x 1024 N times and prints the mean time per
+//! frame: a small binary to profile (`perf record -g`) and to compare builds.
 //!
-//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [fresh]`
-//! (`fresh`: a new image per frame, as `fast::render` makes, instead of a reused one).
+//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer]`
+//!
+//! - `reused` (default): every frame into the same image (`fast::render_into`); `fresh`: a new
+//!   image per frame, as `fast::render` makes.
+//! - `ours` (default): the sphere of the fast tests and benches (`tests/fast_support`), radius 1
+//!   seen from 3 at 45 degrees, filling most of the image; `peer`: the scene that
+//!   `scripts/bench_pyrender.py` draws and `bench` generates (seen from 5 at 30 degrees, an
+//!   attenuated light), for a side-by-side figure.
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
@@ -20,11 +26,20 @@ fn main() {
         Some("gouraud") => Shading::Gouraud,
         _ => Shading::Phong,
     };
-    let s = fast_support::sphere_scene(6, 1024, sh);
+    let fresh = args.next().as_deref() == Some("fresh");
+    let peer = args.next().as_deref() == Some("peer");
+    let s = if peer {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        let mode = format!("{sh:?}").to_lowercase();
+        let path = phong_oracle::bench::scenes::write_icosphere_scene(dir.path(), 6, 1024, &mode)
+            .expect("write the scene");
+        phong_oracle::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
+    } else {
+        fast_support::sphere_scene(6, 1024, sh)
+    };
     let opts = FastOptions::default();
     let mut img = Image::new(0, 0, [0.0; 4]);
     fast::render_into(&s, &opts, &mut img).expect("render");
-    let fresh = args.next().as_deref() == Some("fresh");
     let t = Instant::now();
     for _ in 0..frames {
         if fresh {
@@ -35,7 +50,8 @@ fn main() {
     }
     let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
     println!(
-        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} image)",
-        if fresh { "fresh" } else { "reused" }
+        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} image, {} scene)",
+        if fresh { "fresh" } else { "reused" },
+        if peer { "peer" } else { "our" }
     );
 }

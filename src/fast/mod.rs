@@ -12,7 +12,8 @@
 //!   8-subpixel-bit snapping, interpolation planes.
 //! - [`bin`]: 64 x 64 tile binning in draw order.
 //! - [`raster`]: integer edge functions with the top-left rule, 8 x 8 block trivial accept /
-//!   reject, 8-wide evaluation, early depth test.
+//!   reject, 8-wide evaluation, front faces first and hidden back faces skipped per block (the
+//!   draw-order image bit for bit), early depth test, shading once per visible sample.
 //! - [`kernels`]: the shading kernels, specialised per effect set.
 //! - [`bsp`]: the fast path's own BSP order for painter's drawing.
 //! - [`simd`]: the 8-lane types, compiled for AVX2+FMA (chosen at run time) and a portable

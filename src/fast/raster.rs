@@ -2,10 +2,14 @@
 //! accept / reject, 8 samples per step, depth test before any shading, then shading in full
 //! 8-lane batches.
 //!
-//! A tile is drawn in two phases. *Visibility*: every binned triangle, in draw order, is
-//! rasterized into the tile's depth and triangle-id buffers (z-buffer: a sample takes the
-//! triangle if its depth key is strictly nearer, so ties keep the first drawn, `GL_LESS`;
-//! painter's order: the last drawn wins). Nothing is shaded yet. *Shading*: each run of eight
+//! A tile is drawn in two phases. *Visibility*: every binned triangle is rasterized into the
+//! tile's depth and triangle-id buffers (z-buffer: a sample takes the triangle if its depth key
+//! is strictly nearer, so ties keep the first drawn, `GL_LESS`; painter's order: the last drawn
+//! wins, in draw order). The z-buffer takes the front-facing triangles first and then the
+//! back-facing ones, each tested first against the farthest depth held in the 8 x 8 blocks it
+//! touches and skipped when it is farther everywhere ([`hidden`]); a back face that does run
+//! takes an equal depth from a triangle drawn after it, so the winner of every sample is the one
+//! draw order gives (nearest key, then smallest draw index). Nothing is shaded yet. *Shading*: each run of eight
 //! pixels of a row is shaded once, for whichever triangles won its samples: the lanes of each
 //! triangle get that triangle's interpolated attributes, then one kernel call shades all eight.
 //! This is the early depth test taken to its end: no sample is shaded twice, and small triangles
