@@ -354,7 +354,9 @@ fn render_inner(
         shading: Shading::Flat,
         colour: [[0.0; 3]; 3],
     };
-    let mut sources = vec![blank; n];
+    // Filled in parallel: a serial fill of the ~10 MiB a large mesh needs showed in profiles.
+    let mut sources = Vec::with_capacity(n);
+    sources.par_extend((0..n).into_par_iter().map(|_| blank));
     let zchunks: Vec<Chunk> = sources
         .par_chunks_mut(CHUNK)
         .enumerate()
