@@ -60,18 +60,6 @@ impl J8 {
     }
 }
 
-impl Add for J8 {
-    type Output = J8;
-    #[inline(always)]
-    fn add(self, o: J8) -> J8 {
-        let mut r = self.0;
-        for i in 0..LANES {
-            r[i] = self.0[i] + o.0[i];
-        }
-        J8(r)
-    }
-}
-
 /// Eight i64 lanes (edge-function values).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(64))]
@@ -97,6 +85,7 @@ lanewise!(F8, Sub, sub, -);
 lanewise!(F8, Mul, mul, *);
 lanewise!(F8, Div, div, /);
 lanewise!(I8, Add, add, +);
+lanewise!(J8, Add, add, +);
 lanewise!(M8, BitAnd, bitand, &);
 lanewise!(M8, BitOr, bitor, |);
 
