@@ -260,3 +260,27 @@ fn a_back_face_in_front_of_a_front_face_is_not_skipped() {
     }
     assert!(seen > 50, "the small triangle covers {seen} pixels");
 }
+
+/// `render --explain` says which processing order runs.
+#[test]
+fn the_plan_says_which_order_runs() {
+    let s = scene_with(
+        icosphere(1, DVec3::ZERO, 1.0, Shading::Phong),
+        1,
+        "shading = \"phong\"",
+    );
+    let default = fast::plan(&s, &FastOptions::default()).to_string();
+    assert!(default.contains("front faces first"), "{default}");
+    let plain = fast::plan(
+        &s,
+        &FastOptions {
+            draw_order: true,
+            ..Default::default()
+        },
+    )
+    .to_string();
+    assert!(
+        plain.contains("plain draw order") && !plain.contains("front faces first"),
+        "{plain}"
+    );
+}

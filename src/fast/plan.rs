@@ -21,6 +21,8 @@ pub struct Plan {
     /// Triangles per shading mode (after `--shading`), flat / Gouraud / Phong.
     pub shading_counts: [usize; 3],
     pub visibility: Visibility,
+    /// Z-buffer in plain draw order ([`FastOptions::draw_order`]).
+    pub draw_order: bool,
     pub isa: Isa,
     pub threads: usize,
     pub tiles: (usize, usize),
@@ -69,6 +71,7 @@ pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
         force_general: opts.force_general,
         shading_counts,
         visibility: opts.visibility.unwrap_or(scene.render.visibility),
+        draw_order: opts.draw_order,
         isa: opts.isa.unwrap_or_else(Isa::detect),
         threads: opts
             .threads
@@ -106,9 +109,14 @@ impl fmt::Display for Plan {
         writeln!(
             f,
             "  visibility {}",
-            match self.visibility {
-                Visibility::ZBuffer => "z-buffer (f32 1/w, early depth test before shading)",
-                Visibility::Bsp =>
+            match (self.visibility, self.draw_order) {
+                (Visibility::ZBuffer, false) =>
+                    "z-buffer (f32 1/w; per tile, front faces first, then back faces, a back \
+                     face skipped when every 8 x 8 block it touches already holds nearer \
+                     depths; early depth test before shading)",
+                (Visibility::ZBuffer, true) =>
+                    "z-buffer (f32 1/w; plain draw order; early depth test before shading)",
+                (Visibility::Bsp, _) =>
                     "painter's order from the fast path's own BSP tree, no depth test",
             }
         )?;
