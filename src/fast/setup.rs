@@ -279,10 +279,9 @@ pub fn setup_polygon(
     }
 }
 
-/// Raster position (virtual pixels, f64) of a clip vertex inside the guard band.
+/// Raster position (virtual pixels, f64) of a clip vertex inside the guard band; `iw` = 1 / w.
 #[inline]
-fn raster(view: &View, c: &Clip) -> [f64; 2] {
-    let iw = 1.0 / c.w as f64;
+fn raster(view: &View, c: &Clip, iw: f64) -> [f64; 2] {
     [
         (c.x as f64 * iw + 1.0) * 0.5 * view.wv,
         (1.0 - c.y as f64 * iw) * 0.5 * view.hv,
@@ -346,10 +345,12 @@ fn triangle(
     t: [&ClipVertex; 3],
     emit: &mut impl FnMut(RasterTri),
 ) {
+    // 1 / w once per vertex: the raster position and (perspective) the Q plane both use it.
+    let mut iw = t.map(|v| 1.0 / v.c.w as f64);
     let mut r = [
-        raster(view, &t[0].c),
-        raster(view, &t[1].c),
-        raster(view, &t[2].c),
+        raster(view, &t[0].c, iw[0]),
+        raster(view, &t[1].c, iw[1]),
+        raster(view, &t[2].c, iw[2]),
     ];
     let mut v = [snap(r[0]), snap(r[1]), snap(r[2])];
     let mut t = t;
@@ -365,6 +366,7 @@ fn triangle(
         v.swap(1, 2);
         r.swap(1, 2);
         t.swap(1, 2);
+        iw.swap(1, 2);
     }
     let s = SUBPIXEL as f64;
     let (mut x0, mut y0, mut x1, mut y1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
@@ -408,11 +410,7 @@ fn triangle(
     }
     .or_else(|| lambda_planes(snapped, o));
     let Some(lam) = lam else { return };
-    let q = if view.perspective {
-        t.map(|v| 1.0 / v.c.w as f64)
-    } else {
-        [1.0; 3]
-    };
+    let q = if view.perspective { iw } else { [1.0; 3] };
     let key = if view.perspective {
         q
     } else {
@@ -425,11 +423,13 @@ fn triangle(
         }
         p
     };
+    let q_plane = comb(q);
     let planes = [
-        comb(q),
+        q_plane,
         comb([0.0, q[1], 0.0]),
         comb([0.0, 0.0, q[2]]),
-        comb(key),
+        // In perspective the depth key is Q itself.
+        if view.perspective { q_plane } else { comb(key) },
     ];
     if planes.iter().flatten().any(|x| !x.is_finite()) {
         return;
