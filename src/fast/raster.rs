@@ -42,8 +42,9 @@ pub const TILE: usize = 64;
 pub const BLOCK: usize = 8;
 
 /// What the tiles read about each source triangle (index = index in `scene.triangles`).
-/// In C order, what the per-pixel shading of a Phong triangle reads first (its first 92
-/// bytes, which [`prefetch_source`] asks for ahead of use), the vertex colours last.
+/// In C order: what the per-pixel shading of a Phong triangle reads first (its first 92
+/// bytes), the vertex colours (flat and Gouraud) last; 128 bytes in all, which
+/// [`prefetch_source`] asks for ahead of use.
 #[derive(Debug, Clone, Copy)]
 #[repr(C)]
 pub struct SourceTri {
@@ -59,6 +60,8 @@ pub struct SourceTri {
     pub colour: [[f32; 3]; 3],
 }
 
+const _: () = assert!(std::mem::size_of::<SourceTri>() == 128);
+
 /// Asks the memory system for the shading data of `src` now, while the tile still rasterizes:
 /// the source triangles are read in the shading phase at scattered addresses (a tile's
 /// triangles are a sparse subset of the scene's), and each first read was a cache miss that
@@ -70,11 +73,11 @@ fn prefetch_source(src: &SourceTri) {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
         let p = src as *const SourceTri as *const i8;
         // SAFETY: prefetching is a hint that never faults; the addresses are inside `*src`
-        // (offsets below size_of::<SourceTri>() = 128).
+        // (offsets below size_of::<SourceTri>() = 128, checked at compile time below).
         unsafe {
             _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.add(60));
-            _mm_prefetch::<_MM_HINT_T0>(p.add(91));
+            _mm_prefetch::<_MM_HINT_T0>(p.add(64));
+            _mm_prefetch::<_MM_HINT_T0>(p.add(127));
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -244,9 +247,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 for n in 0..buf.front.len() {
                     let j = buf.front[n];
                     let t = tri(buf.tris[j as usize]);
-                    if t.mode != Shading::Flat {
-                        prefetch_source(&sources[t.source as usize]);
-                    }
+                    prefetch_source(&sources[t.source as usize]);
                     visibility::<false>(f, t, j, [x0, y0], [tw, th], s, buf);
                 }
                 if !buf.back.is_empty() {
@@ -255,9 +256,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                         let j = buf.back[n];
                         let t = tri(buf.tris[j as usize]);
                         if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
-                            if t.mode != Shading::Flat {
-                                prefetch_source(&sources[t.source as usize]);
-                            }
+                            prefetch_source(&sources[t.source as usize]);
                             visibility::<true>(f, t, j, [x0, y0], [tw, th], s, buf);
                         }
                     }
