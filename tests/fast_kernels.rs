@@ -260,6 +260,41 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
     let e = fast::render(&far, &FastOptions::default()).unwrap_err();
     assert!(matches!(e, FastError::OutOfRange { .. }), "{e}");
     assert!(e.to_string().contains("test.toml"), "{e}");
+    // Unclamped light beyond f32's range (two lights of 3e38, fine in f64): an error naming
+    // the first pixel whose value overflowed, never an image holding infinities. In the tile that
+    // holds it and only there, whichever path the tile's writes take.
+    let mut huge = s.clone();
+    huge.render.clamp = false;
+    huge.ambient = DVec3::ZERO;
+    let l = huge.lights[0].clone();
+    huge.lights = vec![l.clone(), l];
+    for l in &mut huge.lights {
+        if let phong_oracle::scene::Light::Point { intensity, .. } = l {
+            *intensity = DVec3::splat(3e38);
+        }
+    }
+    let e = fast::render(&huge, &FastOptions::default()).unwrap_err();
+    let FastError::NonFinite { x, y, .. } = e else {
+        panic!("expected a non-finite error, got {e}");
+    };
+    // The f64 reference's image says where f32 must overflow. The fast path's values are within
+    // a relative 1e-5 of it (tolerance::fast_phong_abs, far tighter than this), so a factor of
+    // two decides: the reported pixel holds more than f32::MAX / 2, and no pixel before it in
+    // row-major order holds more than 2 f32::MAX (that one would have overflowed first).
+    let truth =
+        phong_oracle::reference::render(&huge, &phong_oracle::reference::RenderOptions::default());
+    let w = huge.camera.width as usize;
+    let at = y as usize * w + x as usize;
+    let big = f32::MAX as f64;
+    assert!(
+        truth.pixels[at][0] > big / 2.0,
+        "{e}: reference {:?}",
+        truth.pixels[at]
+    );
+    if let Some(i) = truth.pixels[..at].iter().position(|p| p[0] > 2.0 * big) {
+        panic!("{e}: pixel ({}, {}) overflows earlier", i % w, i / w);
+    }
+    assert!(e.to_string().contains("--renderer reference"), "{e}");
     // Degenerate lights (at a vertex, or kc = kl = kq = 0) are data: finite images.
     let mut odd = sphere(
         "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 0",

@@ -90,7 +90,7 @@ pub enum FastError {
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
     #[error(
-        "{}: the fast path produced a non-finite value at pixel ({x}, {y}) (a bug: please report it with the scene)",
+        "{}: the fast path's f32 arithmetic gave a non-finite value at pixel ({x}, {y}): the scene's values exceed f32's range (3.4e38) there; use --renderer reference",
         file.display()
     )]
     NonFinite { file: PathBuf, x: u32, y: u32 },
