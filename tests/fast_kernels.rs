@@ -266,8 +266,8 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
     let mut huge = s.clone();
     huge.render.clamp = false;
     huge.ambient = DVec3::ZERO;
-    let l = huge.lights[0].clone();
-    huge.lights = vec![l.clone(), l];
+    let l = huge.lights[0];
+    huge.lights = vec![l, l];
     for l in &mut huge.lights {
         if let phong_oracle::scene::Light::Point { intensity, .. } = l {
             *intensity = DVec3::splat(3e38);
