@@ -261,8 +261,7 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
     assert!(matches!(e, FastError::OutOfRange { .. }), "{e}");
     assert!(e.to_string().contains("test.toml"), "{e}");
     // Unclamped light beyond f32's range (two lights of 3e38, fine in f64): an error naming
-    // the first pixel whose value overflowed, never an image holding infinities. In the tile that
-    // holds it and only there, whichever path the tile's writes take.
+    // the first pixel whose value overflowed, never an image holding infinities.
     let mut huge = s.clone();
     huge.render.clamp = false;
     huge.ambient = DVec3::ZERO;
@@ -277,10 +276,11 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
     let FastError::NonFinite { x, y, .. } = e else {
         panic!("expected a non-finite error, got {e}");
     };
-    // The f64 reference's image says where f32 must overflow. The fast path's values are within
-    // a relative 1e-5 of it (tolerance::fast_phong_abs, far tighter than this), so a factor of
-    // two decides: the reported pixel holds more than f32::MAX / 2, and no pixel before it in
-    // row-major order holds more than 2 f32::MAX (that one would have overflowed first).
+    // The f64 reference's image says where f32 must overflow. The fast path's values differ
+    // from it by at most tolerance::fast_phong_abs, a few hundred f32 ulps of Kd Ii here
+    // (35 u (kappa + 1) per dot, kappa < 2 for this light), so a factor of two decides: the
+    // reported pixel holds more than f32::MAX / 2, and no pixel before it in row-major order
+    // holds more than 2 f32::MAX (that one would have overflowed first).
     let truth =
         phong_oracle::reference::render(&huge, &phong_oracle::reference::RenderOptions::default());
     let w = huge.camera.width as usize;

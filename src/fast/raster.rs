@@ -418,6 +418,31 @@ fn plane_origin(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> (f6
     )
 }
 
+/// The triangle's pixel range inside the tile (tile-local, inclusive: x0, y0, x1, y1), or None
+/// when its bounding box misses the tile.
+#[inline(always)]
+fn local_box(t: &RasterTri, org: [usize; 2], size: [usize; 2]) -> Option<[i64; 4]> {
+    let lx0 = (t.bbox[0] as i64 - org[0] as i64).max(0);
+    let ly0 = (t.bbox[1] as i64 - org[1] as i64).max(0);
+    let lx1 = (t.bbox[2] as i64 - org[0] as i64).min(size[0] as i64 - 1);
+    let ly1 = (t.bbox[3] as i64 - org[1] as i64).min(size[1] as i64 - 1);
+    (lx0 <= lx1 && ly0 <= ly1).then_some([lx0, ly0, lx1, ly1])
+}
+
+/// Plane `i` of `t` as the tiles evaluate it: (c, a, b) with value c + a x + b y at tile-local
+/// pixel (x, y) of sample pass `s`, in f64 (rounded to f32 once per row or run by the callers).
+#[inline(always)]
+fn plane_at(f: &Frame, t: &RasterTri, i: usize, org: [usize; 2], s: [usize; 2]) -> [f64; 3] {
+    let (px0, py0) = plane_origin(f, t, org, s);
+    let kf = f.view.k as f64;
+    let p = t.planes[i];
+    [
+        p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0,
+        p[1] as f64 * kf,
+        p[2] as f64 * kf,
+    ]
+}
+
 /// Fills `buf.hiz`: per 8 x 8 block, the minimum (farthest) depth key over its samples.
 #[inline(always)]
 fn far_depths(buf: &mut TileBuf) {
@@ -454,13 +479,9 @@ fn hidden(
     s: [usize; 2],
     hiz: &[f32; (TILE / BLOCK) * (TILE / BLOCK)],
 ) -> bool {
-    let lx0 = (t.bbox[0] as i64 - org[0] as i64).max(0);
-    let ly0 = (t.bbox[1] as i64 - org[1] as i64).max(0);
-    let lx1 = (t.bbox[2] as i64 - org[0] as i64).min(size[0] as i64 - 1);
-    let ly1 = (t.bbox[3] as i64 - org[1] as i64).min(size[1] as i64 - 1);
-    if lx0 > lx1 || ly0 > ly1 {
+    let Some([lx0, ly0, lx1, ly1]) = local_box(t, org, size) else {
         return true; // no sample in this tile
-    }
+    };
     let per_row = TILE / BLOCK;
     let (bx0, bx1) = (lx0 as usize / BLOCK, lx1 as usize / BLOCK);
     let (by0, by1) = (ly0 as usize / BLOCK, ly1 as usize / BLOCK);
@@ -473,12 +494,7 @@ fn hidden(
     if far == f32::NEG_INFINITY {
         return false;
     }
-    let (px0, py0) = plane_origin(f, t, org, s);
-    let kf = f.view.k as f64;
-    let p = t.planes[3];
-    let kc = p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0;
-    let ka = p[1] as f64 * kf;
-    let kb = p[2] as f64 * kf;
+    let [kc, ka, kb] = plane_at(f, t, 3, org, s);
     let x = if ka > 0.0 { lx1 } else { lx0 } as f64;
     let y = if kb > 0.0 { ly1 } else { ly0 } as f64;
     let top = kc + ka * x + kb * y;
@@ -500,14 +516,9 @@ fn visibility<const ORDERED: bool>(
     buf: &mut TileBuf,
 ) {
     let k = f.view.k as i64;
-    // Pixel range of the triangle inside the tile (tile-local, inclusive).
-    let lx0 = (t.bbox[0] as i64 - org[0] as i64).max(0);
-    let ly0 = (t.bbox[1] as i64 - org[1] as i64).max(0);
-    let lx1 = (t.bbox[2] as i64 - org[0] as i64).min(size[0] as i64 - 1);
-    let ly1 = (t.bbox[3] as i64 - org[1] as i64).min(size[1] as i64 - 1);
-    if lx0 > lx1 || ly0 > ly1 {
+    let Some([lx0, ly0, lx1, ly1]) = local_box(t, org, size) else {
         return;
-    }
+    };
     // Fixed-point position of the sample of tile-local pixel (0, 0) in this pass.
     let sx0 = ((org[0] as i64 * k) + s[0] as i64) * SUBPIXEL + SUBPIXEL / 2;
     let sy0 = ((org[1] as i64 * k) + s[1] as i64) * SUBPIXEL + SUBPIXEL / 2;
@@ -536,12 +547,7 @@ fn visibility<const ORDERED: bool>(
         lane_e[e] = I8(o);
     }
     // Depth key plane: (c + a x + b y) as f32 + lane offset.
-    let (px0, py0) = plane_origin(f, t, org, s);
-    let kf = k as f64;
-    let p = t.planes[3];
-    let kc = p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0;
-    let ka = p[1] as f64 * kf;
-    let kb = p[2] as f64 * kf;
+    let [kc, ka, kb] = plane_at(f, t, 3, org, s);
     let klane = F8::ramp(0.0, ka as f32);
     let ids = U8::splat(id);
     let depth_row =
@@ -694,17 +700,12 @@ fn samples<const ORDERED: bool>(
 #[inline(always)]
 fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared {
     let src = &f.sources[t.source as usize];
-    let (px0, py0) = plane_origin(f, t, org, s);
-    let kf = f.view.k as f64;
     let mut pc = [0.0; 3];
     let mut pa = [0.0; 3];
     let mut pb = [0.0; 3];
     let mut lane = [F8::ZERO; 3];
     for i in 0..3 {
-        let p = t.planes[i];
-        pc[i] = p[0] as f64 + p[1] as f64 * px0 + p[2] as f64 * py0;
-        pa[i] = p[1] as f64 * kf;
-        pb[i] = p[2] as f64 * kf;
+        [pc[i], pa[i], pb[i]] = plane_at(f, t, i, org, s);
         lane[i] = F8::ramp(0.0, pa[i] as f32);
     }
     let at = |vals: &[[f32; 3]; 3], j: usize| -> [f32; 3] {
@@ -751,7 +752,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
         for bx in (0..size[0]).step_by(LANES) {
             let base = y * TILE + bx;
             let ids = load_u(&buf.id, base);
-            let mut left = ids.ne(NONE);
+            let left = ids.ne(NONE);
             if !left.any() {
                 continue;
             }
@@ -761,11 +762,12 @@ fn shading<const S: u8, const R: bool, const A: bool>(
             let mut face = V8::splat([0.0; 3]);
             let mut phong = M8::NONE;
             let mut phong_mat = u32::MAX;
+            // Lanes still to shade, as bits. All lanes of one triangle go at once, so the lanes
+            // holding the next id are exactly `ids.eq(id)`.
             let mut left_bits = left.bits();
             while left_bits != 0 {
                 let id = ids.0[left_bits.trailing_zeros() as usize];
-                let m = ids.eq(id) & left;
-                left = left & !m;
+                let m = ids.eq(id);
                 left_bits &= !m.bits();
                 let mut at = buf.prepared_at[id as usize];
                 if at == NONE {

@@ -378,8 +378,7 @@ fn triangle(
     }
     // Pixel x holds virtual samples x k + i + 1/2, i < k: conservative pixel range,
     // floor(f / (256 k)) = floor(floor(f / 256) / k) (an arithmetic shift, then a division only
-    // when multi-sampling: a 64-bit division by a run-time k costs more than the rest of this
-    // block).
+    // when multi-sampling: the 64-bit division by a run-time k showed in profiles).
     let k = view.k as i64;
     let px = |f: i32| {
         let v = (f as i64) >> SUBPIXEL_BITS;
