@@ -8,7 +8,7 @@ mod fast_support;
 use fast_support::*;
 use glam::DVec3;
 use phong_oracle::fast::{self, FastError, FastOptions, Isa};
-use phong_oracle::scene::{Scene, Shading};
+use phong_oracle::scene::{Scene, Shading, Visibility};
 
 fn sphere(material: &str, lights: &str, render: &str, shading: Shading) -> Scene {
     let s = scene(&format!(
@@ -195,7 +195,7 @@ fn any_thread_count_gives_the_same_bits() {
         same_bits(&one, &many).unwrap_or_else(|e| panic!("{n} threads: {e}"));
     }
     let bsp = FastOptions {
-        visibility: Some(phong_oracle::scene::Visibility::Bsp),
+        visibility: Some(Visibility::Bsp),
         ..Default::default()
     };
     let a = fast::render(
@@ -260,6 +260,32 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
     let e = fast::render(&far, &FastOptions::default()).unwrap_err();
     assert!(matches!(e, FastError::OutOfRange { .. }), "{e}");
     assert!(e.to_string().contains("test.toml"), "{e}");
+    // The vertices are checked in the frame's first pass: the error names the farthest
+    // distance (the vertex's, 1e30 less an eye coordinate below 10), under either visibility,
+    // and an image rendered into is left as it was. A far light is the same error.
+    let eye_x = far.camera.eye.x;
+    let distance = (1e30 - eye_x).abs();
+    let mut bsp = far.clone();
+    bsp.render.visibility = Visibility::Bsp;
+    let mut far_light = s.clone();
+    if let phong_oracle::scene::Light::Point { position, .. } = &mut far_light.lights[0] {
+        *position = DVec3::new(0.0, 1e30, 0.0);
+    }
+    for scene in [&far, &bsp, &far_light] {
+        let mut img = phong_oracle::image_io::Image::new(3, 2, [0.25; 4]);
+        let e = fast::render_into(scene, &FastOptions::default(), &mut img).unwrap_err();
+        let FastError::OutOfRange { distance: d, .. } = e else {
+            panic!("{e}")
+        };
+        let want = if std::ptr::eq(scene, &far_light) {
+            (1e30 - far_light.camera.eye.y).abs()
+        } else {
+            distance
+        };
+        assert_eq!(d, want);
+        assert_eq!((img.width, img.height), (3, 2));
+        assert!(img.pixels.iter().all(|p| *p == [0.25; 4]));
+    }
     // Unclamped light beyond f32's range (two lights of 3e38, fine in f64): an error naming
     // the first pixel whose value overflowed, never an image holding infinities.
     let mut huge = s.clone();
@@ -319,4 +345,28 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
         .unwrap();
         assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
     }
+}
+
+/// The fast path keeps a frame's working memory (sources, setup chunks) for the next frame:
+/// a frame after a larger and a smaller scene, in both visibility modes, is the same bits as
+/// the first frame of that scene, so nothing of an earlier frame is carried over.
+#[test]
+fn frames_reuse_working_memory_without_carrying_anything_over() {
+    let big = sphere_scene(4, 96, Shading::Phong);
+    let mut small = sphere_scene(2, 64, Shading::Gouraud);
+    small.camera.eye += DVec3::new(0.3, 0.0, 0.0);
+    let mut bsp = sphere_scene(3, 80, Shading::Flat);
+    bsp.render.visibility = Visibility::Bsp;
+    let opts = FastOptions::default();
+    let first = fast::render(&small, &opts).unwrap();
+    let mut img = phong_oracle::image_io::Image::new(0, 0, [0.0; 4]);
+    for s in [&big, &bsp, &small, &big, &small] {
+        fast::render_into(s, &opts, &mut img).unwrap();
+    }
+    same_bits(&first, &img).unwrap();
+    // The check can fail: the same scene seen from a little further is another image of the
+    // same size. (Not clearing the setup triangles of a reused chunk fails this test.)
+    let mut moved = small.clone();
+    moved.camera.eye += DVec3::new(0.0, 0.0, 0.01);
+    assert!(same_bits(&first, &fast::render(&moved, &opts).unwrap()).is_err());
 }

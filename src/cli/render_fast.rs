@@ -48,7 +48,8 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
         Visibility::ZBuffer => "zbuffer",
         Visibility::Bsp => "bsp",
     };
-    let [fl, go, ph] = plan.shading_counts;
+    // `fast::plan` always counts.
+    let [fl, go, ph] = plan.shading_counts.unwrap_or_default();
     let shading = match (fl > 0, go > 0, ph > 0) {
         (true, false, false) => "flat",
         (false, true, false) => "gouraud",

@@ -21,8 +21,9 @@ pub fn tiles(width: u32, height: u32) -> (usize, usize) {
 /// the low 31 bits are the index in the chunk.
 pub const BACK: u32 = 1 << 31;
 
-/// Bins `tris` (already in draw order) into a CSR chunk over `tiles_x * tiles_y` tiles.
-pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
+/// Bins `chunk.tris` (already in draw order) into CSR bins over `tiles_x * tiles_y` tiles,
+/// reusing the chunk's bin vectors (a frame's chunks are kept for the next frame).
+pub fn bin(chunk: &mut Chunk, tiles_x: usize, tiles_y: usize) {
     let n = tiles_x * tiles_y;
     let range = |t: &RasterTri| {
         (
@@ -32,8 +33,15 @@ pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
             t.bbox[3] as usize / TILE,
         )
     };
-    let mut counts = vec![0u32; n + 1];
-    for t in &tris {
+    let Chunk {
+        tris,
+        offsets: counts,
+        items,
+        fill,
+    } = chunk;
+    counts.clear();
+    counts.resize(n + 1, 0);
+    for t in tris.iter() {
         let (x0, y0, x1, y1) = range(t);
         for ty in y0..=y1 {
             for tx in x0..=x1 {
@@ -44,8 +52,10 @@ pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
     for i in 0..n {
         counts[i + 1] += counts[i];
     }
-    let mut fill = counts.clone();
-    let mut items = vec![0u32; counts[n] as usize];
+    fill.clear();
+    fill.extend_from_slice(&counts[..n]);
+    items.clear();
+    items.resize(counts[n] as usize, 0);
     for (i, t) in tris.iter().enumerate() {
         let (x0, y0, x1, y1) = range(t);
         for ty in y0..=y1 {
@@ -55,10 +65,5 @@ pub fn bin(tris: Vec<RasterTri>, tiles_x: usize, tiles_y: usize) -> Chunk {
                 *slot += 1;
             }
         }
-    }
-    Chunk {
-        tris,
-        offsets: counts,
-        items,
     }
 }

@@ -108,7 +108,7 @@ pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
 /// pixel is overwritten). For animation loops and benchmarks: a fresh 1024 x 1024 RGBA f64 image
 /// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
 pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
-    let p = plan(scene, opts);
+    let p = plan::plan_to_render(scene, opts);
     render::render_with(scene, opts, &p, false, img)
 }
 
@@ -119,7 +119,7 @@ pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result
 pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, FastError> {
     let mut s = scene.clone();
     s.render.samples_per_pixel = 1;
-    let p = plan(&s, opts);
+    let p = plan::plan_to_render(&s, opts);
     let mut img = Image::new(0, 0, [0.0; 4]);
     render::render_with(&s, opts, &p, true, &mut img)?;
     Ok(img.pixels.iter().map(|p| p[3] as u32).collect())

@@ -18,8 +18,10 @@ pub struct Plan {
     /// The kernel the effects alone would pick.
     pub specialised: KernelId,
     pub force_general: bool,
-    /// Triangles per shading mode (after `--shading`), flat / Gouraud / Phong.
-    pub shading_counts: [usize; 3],
+    /// Triangles per shading mode (after `--shading`), flat / Gouraud / Phong; `None` in the
+    /// plan a frame is rendered with (counting is a pass over every triangle of the scene, 2.4%
+    /// of a one-thread frame of 81,920 triangles in `perf`, and the frame does not need it).
+    pub shading_counts: Option<[usize; 3]>,
     pub visibility: Visibility,
     /// Z-buffer in plain draw order ([`FastOptions::draw_order`]).
     pub draw_order: bool,
@@ -33,23 +35,15 @@ pub struct Plan {
     pub triangles: usize,
 }
 
-/// The plan for `scene` under `opts`.
+/// The plan for `scene` under `opts`, with the triangles counted per shading mode.
 pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
-    let effects = Effects::of(scene);
-    let specialised = KernelId::specialised(&effects, scene.render.specular);
-    let kernel = if opts.force_general {
-        KernelId::general(scene.render.specular)
-    } else {
-        specialised
-    };
-    let shading_counts = match opts.shading {
+    let mut p = plan_to_render(scene, opts);
+    p.shading_counts = Some(match opts.shading {
         Some(s) => {
             let mut c = [0; 3];
             c[s as usize] = scene.triangles.len();
             c
         }
-        // In parallel: a pass over a large scene's triangles, 1-2.5% of a frame in profiles
-        // when serial.
         None => scene
             .triangles
             .par_chunks(super::render::CHUNK)
@@ -61,6 +55,18 @@ pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
                 n
             })
             .reduce(|| [0; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]),
+    });
+    p
+}
+
+/// The plan a frame is rendered with: [`plan`] without the per-mode counts.
+pub(crate) fn plan_to_render(scene: &Scene, opts: &FastOptions) -> Plan {
+    let effects = Effects::of(scene);
+    let specialised = KernelId::specialised(&effects, scene.render.specular);
+    let kernel = if opts.force_general {
+        KernelId::general(scene.render.specular)
+    } else {
+        specialised
     };
     let spp = opts.spp.unwrap_or(scene.render.samples_per_pixel);
     let k = (spp as f64).sqrt().round() as u32;
@@ -70,7 +76,7 @@ pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
         kernel,
         specialised,
         force_general: opts.force_general,
-        shading_counts,
+        shading_counts: None,
         visibility: opts.visibility.unwrap_or(scene.render.visibility),
         draw_order: opts.draw_order,
         isa: opts.isa.unwrap_or_else(Isa::detect),
@@ -101,12 +107,14 @@ impl fmt::Display for Plan {
             self.tiles.0,
             self.tiles.1
         )?;
-        let [fl, go, ph] = self.shading_counts;
-        writeln!(
-            f,
-            "  triangles  {} (flat {fl}, Gouraud {go}, Phong {ph})",
-            self.triangles
-        )?;
+        match self.shading_counts {
+            Some([fl, go, ph]) => writeln!(
+                f,
+                "  triangles  {} (flat {fl}, Gouraud {go}, Phong {ph})",
+                self.triangles
+            )?,
+            None => writeln!(f, "  triangles  {}", self.triangles)?,
+        }
         writeln!(
             f,
             "  visibility {}",
@@ -133,8 +141,8 @@ impl fmt::Display for Plan {
                 self.specialised.describe()
             )?;
         }
-        let shaded_per_pixel = self.shading_counts[Shading::Phong as usize] > 0;
-        if !shaded_per_pixel {
+        let per_pixel = self.shading_counts.map(|c| c[Shading::Phong as usize] > 0);
+        if per_pixel == Some(false) {
             writeln!(
                 f,
                 "             run per vertex / per triangle only (no Phong-shaded triangles)"

@@ -92,6 +92,8 @@ pub struct Chunk {
     /// each an index into `tris` with [`super::bin::BACK`] set for a back-facing triangle.
     pub offsets: Vec<u32>,
     pub items: Vec<u32>,
+    /// Binning's per-tile write positions (kept only for its memory).
+    pub fill: Vec<u32>,
 }
 
 /// Everything a tile reads.

@@ -31,7 +31,7 @@ pub const CHUNK: usize = 4096;
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
 type TileRowFn = fn(&Frame, usize, &mut [[f64; 4]], &mut TileBuf) -> Option<usize>;
-type SourcesFn = fn(&Scene, &Shader, &[usize], &mut [SourceTri], Shading, bool);
+type SourcesFn = fn(&Scene, &Shader, usize, &mut [SourceTri], Shading, bool) -> f64;
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair.
 #[derive(Clone, Copy)]
@@ -52,12 +52,12 @@ macro_rules! entry {
         fn src_avx2(
             sc: &Scene,
             sh: &Shader,
-            idx: &[usize],
+            first: usize,
             out: &mut [SourceTri],
             o: Shading,
             has_o: bool,
-        ) {
-            prepare::<$s, $r, $a>(sc, sh, idx, out, o, has_o)
+        ) -> f64 {
+            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o)
         }
         fn tile_portable(
             f: &Frame,
@@ -70,12 +70,12 @@ macro_rules! entry {
         fn src_portable(
             sc: &Scene,
             sh: &Shader,
-            idx: &[usize],
+            first: usize,
             out: &mut [SourceTri],
             o: Shading,
             has_o: bool,
-        ) {
-            prepare::<$s, $r, $a>(sc, sh, idx, out, o, has_o)
+        ) -> f64 {
+            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o)
         }
         match $isa {
             #[cfg(target_arch = "x86_64")]
@@ -83,7 +83,7 @@ macro_rules! entry {
                 // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and
                 // ("fma") returned true.
                 tile_row: |f, ty, out, b| unsafe { tile_avx2(f, ty, out, b) },
-                sources: |sc, sh, idx, out, o, h| unsafe { src_avx2(sc, sh, idx, out, o, h) },
+                sources: |sc, sh, i, out, o, h| unsafe { src_avx2(sc, sh, i, out, o, h) },
             },
             _ => Entry {
                 tile_row: tile_portable,
@@ -148,25 +148,31 @@ fn flush<const S: u8, const R: bool, const A: bool>(
     batch.clear();
 }
 
-/// Builds the [`SourceTri`]s of the triangles `idx` (zero-area ones get a zero face normal and
-/// are never drawn): camera-relative positions, normals, and the colours of flat and Gouraud
-/// triangles, shaded eight at a time by the specialised kernel.
+/// Builds the [`SourceTri`]s of the triangles `first..first + out.len()` (zero-area ones get a
+/// zero face normal and are never drawn): camera-relative positions, normals, and the colours of
+/// flat and Gouraud triangles, shaded eight at a time by the specialised kernel. Returns the
+/// largest camera-relative coordinate of their vertices (max |P - eye| component), for the
+/// range check: measured in the same pass, as the scene's triangles are read only here.
 #[inline(always)]
 fn prepare<const S: u8, const R: bool, const A: bool>(
     scene: &Scene,
     sh: &Shader,
-    idx: &[usize],
+    first: usize,
     out: &mut [SourceTri],
     override_mode: Shading,
     has_override: bool,
-) {
+) -> f64 {
     let eye = scene.camera.eye;
-    for (o, &i) in out.iter_mut().zip(idx) {
-        let t = &scene.triangles[i];
+    let mut far = 0.0f64;
+    for (o, t) in out.iter_mut().zip(&scene.triangles[first..]) {
         // Face normal from world positions in f64 (differences are translation-exact enough:
         // |P| 1e5 gives 1e-11 absolute), narrowed once.
         let face = t.face_normal().map_or([0.0; 3], f3);
-        let p = t.p.map(|v| f3(v - eye));
+        let d = t.p.map(|v| v - eye);
+        for v in &d {
+            far = far.max(v.abs().max_element());
+        }
+        let p = d.map(f3);
         // Raw vertex normals (zero where none could be had): Phong interpolates them as they are.
         let n = t.n.map(f3);
         *o = SourceTri {
@@ -222,15 +228,24 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
         }
     }
     flush::<S, R, A>(sh, &mut batch, batch_mat, out);
+    far
 }
 
-type SetupFn = fn(&View, &[SourceTri], usize, usize, usize) -> Chunk;
+type SetupFn = fn(&View, &[SourceTri], usize, usize, usize, &mut Chunk);
 
 /// Setup and binning of `sources`, the source triangles `first..first + sources.len()`
-/// (z-buffer order: the scene's).
+/// (z-buffer order: the scene's), into `chunk` (its vectors reused).
 #[inline(always)]
-fn setup_chunk(view: &View, sources: &[SourceTri], first: usize, tx: usize, ty: usize) -> Chunk {
-    let mut tris = Vec::with_capacity(sources.len());
+fn setup_chunk(
+    view: &View,
+    sources: &[SourceTri],
+    first: usize,
+    tx: usize,
+    ty: usize,
+    chunk: &mut Chunk,
+) {
+    let tris = &mut chunk.tris;
+    tris.clear();
     for (k, s) in sources.iter().enumerate() {
         let i = first + k;
         if s.face == [0.0; 3] {
@@ -252,7 +267,7 @@ fn setup_chunk(view: &View, sources: &[SourceTri], first: usize, tx: usize, ty: 
         ];
         setup_polygon(view, i as u32, s.shading, &v, &mut |t| tris.push(t));
     }
-    bin(tris, tx, ty)
+    bin(chunk, tx, ty)
 }
 
 /// [`setup_chunk`] compiled for `isa` (the same IEEE operations either way: Rust never fuses a
@@ -260,13 +275,13 @@ fn setup_chunk(view: &View, sources: &[SourceTri], first: usize, tx: usize, ty: 
 fn setup_fn(isa: Isa) -> SetupFn {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn avx2(v: &View, s: &[SourceTri], first: usize, tx: usize, ty: usize) -> Chunk {
-        setup_chunk(v, s, first, tx, ty)
+    fn avx2(v: &View, s: &[SourceTri], first: usize, tx: usize, ty: usize, c: &mut Chunk) {
+        setup_chunk(v, s, first, tx, ty, c)
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
-        Isa::Avx2 => |v, s, first, tx, ty| unsafe { avx2(v, s, first, tx, ty) },
+        Isa::Avx2 => |v, s, first, tx, ty, c| unsafe { avx2(v, s, first, tx, ty, c) },
         _ => setup_chunk,
     }
 }
@@ -283,25 +298,33 @@ pub(crate) fn render_with(
     if spp == 0 || spp > crate::scene::MAX_SAMPLES_PER_PIXEL || plan.k * plan.k != spp {
         return Err(FastError::Spp(spp));
     }
+    // The range check: the lights here, the vertices in the first pass of the frame (which
+    // reads every triangle anyway; a separate pass over the ~13 MB of an 81,920-triangle scene
+    // showed in profiles).
     let eye = scene.camera.eye;
-    let dist = |p: DVec3| (p - eye).abs().max_element();
-    let lights = scene.lights.iter().filter_map(|l| match l {
-        crate::scene::Light::Point { position, .. } => Some(dist(*position)),
-        _ => None,
-    });
-    // In parallel chunks: a pass over every vertex of the scene (~6 MB of positions for 81,920
-    // triangles), which showed in profiles as a serial part of the frame.
-    let far = scene
-        .triangles
-        .par_chunks(CHUNK)
-        .map(|c| c.iter().flat_map(|t| t.p).map(dist).fold(0.0, f64::max))
-        .reduce(|| 0.0, f64::max)
-        .max(lights.fold(0.0, f64::max));
-    if far > MAX_RELATIVE_COORD {
-        return Err(FastError::OutOfRange {
-            file: scene.path.clone(),
-            distance: far,
-        });
+    let lights_far = scene
+        .lights
+        .iter()
+        .filter_map(|l| match l {
+            crate::scene::Light::Point { position, .. } => {
+                Some((*position - eye).abs().max_element())
+            }
+            _ => None,
+        })
+        .fold(0.0, f64::max);
+    let out_of_range = |distance: f64| FastError::OutOfRange {
+        file: scene.path.clone(),
+        distance,
+    };
+    if lights_far > MAX_RELATIVE_COORD {
+        // Reported as the farthest of everything, as when the vertices are too far.
+        let verts = scene
+            .triangles
+            .iter()
+            .flat_map(|t| t.p)
+            .map(|p| (p - eye).abs().max_element())
+            .fold(0.0, f64::max);
+        return Err(out_of_range(lights_far.max(verts)));
     }
     let bad = match opts.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
@@ -310,7 +333,8 @@ pub(crate) fn render_with(
             .map_err(|e| FastError::Threads(e.to_string()))?
             .install(|| render_inner(scene, opts, plan, count, &mut *img)),
         None => render_inner(scene, opts, plan, count, img),
-    };
+    }
+    .map_err(|verts| out_of_range(verts.max(lights_far)))?;
     if let Some(i) = bad {
         let w = img.width as usize;
         return Err(FastError::NonFinite {
@@ -323,14 +347,16 @@ pub(crate) fn render_with(
 }
 
 /// Renders into `img`; returns the row-major index of the first pixel holding a non-finite
-/// value, if any (each tile checks the values as it stores them, so the image is not re-read).
+/// value, if any (each tile checks the values as it stores them, so the image is not re-read),
+/// or `Err(distance)` when a vertex is farther than [`MAX_RELATIVE_COORD`] from the eye (the
+/// image is then left as it was).
 fn render_inner(
     scene: &Scene,
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
     img: &mut Image,
-) -> Option<usize> {
+) -> Result<Option<usize>, f64> {
     let effects = &plan.effects;
     let shader = Shader::new(scene, effects, opts.force_general);
     let e = entry(plan.kernel, plan.isa);
@@ -354,18 +380,47 @@ fn render_inner(
         shading: Shading::Flat,
         colour: [[0.0; 3]; 3],
     };
-    // Filled in parallel: a serial fill of the ~10 MiB a large mesh needs showed in profiles.
-    let mut sources = Vec::with_capacity(n);
-    sources.par_extend((0..n).into_par_iter().map(|_| blank));
-    let zchunks: Vec<Chunk> = sources
-        .par_chunks_mut(CHUNK)
-        .enumerate()
-        .filter_map(|(c, out)| {
-            let idx: Vec<usize> = (c * CHUNK..c * CHUNK + out.len()).collect();
-            (e.sources)(scene, &shader, &idx, out, ov, has_ov);
-            zbuffer.then(|| setup(&view, out, c * CHUNK, tx, ty))
-        })
-        .collect();
+    // The previous frame's working memory, when there is one (its vectors keep their capacity):
+    // a fresh ~25 MB of sources and setup triangles per 81,920-triangle frame is newly mapped
+    // memory, whose page faults and kernel zeroing showed in profiles (3-5% of a frame).
+    let mut scratch = take_scratch();
+    let sources = &mut scratch.sources;
+    sources.truncate(n);
+    // Every slot is overwritten by `prepare`; only new slots need a value first (in parallel:
+    // a serial fill of the ~10 MiB a large mesh needs showed in profiles).
+    let have = sources.len();
+    sources.par_extend((have..n).into_par_iter().map(|_| blank));
+    let prep =
+        |c: usize, out: &mut [SourceTri]| (e.sources)(scene, &shader, c * CHUNK, out, ov, has_ov);
+    let far = if zbuffer {
+        let zchunks = &mut scratch.chunks;
+        zchunks.truncate(n.div_ceil(CHUNK));
+        zchunks.resize_with(n.div_ceil(CHUNK), Chunk::default);
+        sources
+            .par_chunks_mut(CHUNK)
+            .zip(zchunks.par_iter_mut())
+            .enumerate()
+            .map(|(c, (out, chunk))| {
+                let far = prep(c, out);
+                // Out of range: no setup (the frame ends with the error).
+                if far <= MAX_RELATIVE_COORD {
+                    setup(&view, out, c * CHUNK, tx, ty, chunk);
+                }
+                far
+            })
+            .reduce(|| 0.0, f64::max)
+    } else {
+        sources
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, out)| prep(c, out))
+            .reduce(|| 0.0, f64::max)
+    };
+    if far > MAX_RELATIVE_COORD {
+        put_scratch(scratch);
+        return Err(far);
+    }
+    let sources = &scratch.sources;
 
     // 2. Painter's order: setup and binning of the BSP fragments.
     let eye = scene.camera.eye;
@@ -373,11 +428,12 @@ fn render_inner(
         c: view.clip(f3(p - eye)),
         bary,
     };
-    let chunks: Vec<Chunk> = match plan.visibility {
-        Visibility::ZBuffer => zchunks,
+    let bsp_chunks: Vec<Chunk>;
+    let chunks: &[Chunk] = match plan.visibility {
+        Visibility::ZBuffer => &scratch.chunks,
         Visibility::Bsp => {
             let order: Vec<Fragment> = painter_order(scene);
-            order
+            bsp_chunks = order
                 .par_chunks(CHUNK)
                 .map(|frags| {
                     let mut tris = Vec::new();
@@ -399,9 +455,15 @@ fn render_inner(
                             );
                         }
                     }
-                    bin(tris, tx, ty)
+                    let mut chunk = Chunk {
+                        tris,
+                        ..Chunk::default()
+                    };
+                    bin(&mut chunk, tx, ty);
+                    chunk
                 })
-                .collect()
+                .collect();
+            &bsp_chunks
         }
     };
 
@@ -410,8 +472,8 @@ fn render_inner(
     let frame = Frame {
         view,
         shader: &shader,
-        sources: &sources,
-        chunks: &chunks,
+        sources,
+        chunks,
         depth_test: plan.visibility == Visibility::ZBuffer && !count,
         draw_order: opts.draw_order,
         count,
@@ -449,7 +511,40 @@ fn render_inner(
         })
         .min();
     bar.finish_and_clear();
-    bad
+    put_scratch(scratch);
+    Ok(bad)
+}
+
+/// A frame's working memory: source triangles and z-buffer setup chunks.
+#[derive(Default)]
+struct Scratch {
+    sources: Vec<SourceTri>,
+    chunks: Vec<Chunk>,
+}
+
+/// The last finished frame's working memory, kept for the next frame (one set per process: a
+/// frame rendered while another runs makes its own).
+static SCRATCH: std::sync::Mutex<Option<Scratch>> = std::sync::Mutex::new(None);
+
+/// Largest scene (triangles) whose working memory is kept between frames: ~300 bytes per
+/// triangle, so at most ~300 MB stays allocated after a frame.
+const KEEP_SCRATCH_TRIANGLES: usize = 1 << 20;
+
+fn take_scratch() -> Scratch {
+    SCRATCH
+        .lock()
+        .ok()
+        .and_then(|mut s| s.take())
+        .unwrap_or_default()
+}
+
+fn put_scratch(s: Scratch) {
+    if s.sources.len() > KEEP_SCRATCH_TRIANGLES {
+        return;
+    }
+    if let Ok(mut slot) = SCRATCH.lock() {
+        *slot = Some(s);
+    }
 }
 
 /// Asks Linux to back a fresh image with 2 MiB pages before its first write (a hint: failure
