@@ -10,7 +10,7 @@ use super::bsp::{Fragment, painter_order};
 use super::kernels::{KernelId, MaterialF, Shader, shade};
 use super::plan::Plan;
 use super::raster::{Chunk, Frame, SourceTri, TILE, TileBuf, tile_row};
-use super::setup::{ClipVertex, View, setup_polygon};
+use super::setup::{BATCH, ClipVertex, View, setup_batch, setup_polygon};
 use super::simd::{F8, Isa, LANES, V8};
 use super::{FastError, FastOptions};
 use crate::image_io::Image;
@@ -246,26 +246,8 @@ fn setup_chunk(
 ) {
     let tris = &mut chunk.tris;
     tris.clear();
-    for (k, s) in sources.iter().enumerate() {
-        let i = first + k;
-        if s.face == [0.0; 3] {
-            continue;
-        }
-        let v = [
-            ClipVertex {
-                c: view.clip(s.p[0]),
-                bary: [1.0, 0.0, 0.0],
-            },
-            ClipVertex {
-                c: view.clip(s.p[1]),
-                bary: [0.0, 1.0, 0.0],
-            },
-            ClipVertex {
-                c: view.clip(s.p[2]),
-                bary: [0.0, 0.0, 1.0],
-            },
-        ];
-        setup_polygon(view, i as u32, s.shading, &v, &mut |t| tris.push(t));
+    for (b, batch) in sources.chunks(BATCH).enumerate() {
+        setup_batch(view, batch, first + b * BATCH, &mut |t| tris.push(t));
     }
     bin(chunk, tx, ty)
 }

@@ -24,6 +24,7 @@
 //! higher, whose sample centres are exactly the k x k stratified grid of SPEC section 1; pass
 //! (i, j) of a pixel tile evaluates virtual sample (x k + i, y k + j).
 
+use super::raster::SourceTri;
 use crate::scene::{Camera, Projection, Shading};
 use glam::DVec3;
 
@@ -445,6 +446,281 @@ fn triangle(
     });
 }
 
+/// Triangles per batch of [`setup_batch`].
+pub const BATCH: usize = 8;
+
+/// The setup of up to [`BATCH`] source triangles at once (`sources`, the triangles
+/// `first..first + sources.len()`; those of zero face normal are skipped), in draw order: the
+/// same results, bit for bit, as [`setup_polygon`] on each (the tests check it), with the
+/// arithmetic of the common case (no clipping) written lane-wise across the batch so that it
+/// compiles to vector instructions (four f64 or eight f32 lanes with AVX2), where one triangle
+/// at a time is a chain of scalar operations. A triangle that needs clipping, or whose
+/// lane-wise planes come out degenerate (the rare cases where the scalar code changes course),
+/// is set up by [`setup_polygon`] in its place in the batch.
+#[inline(always)]
+// Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
+#[allow(clippy::needless_range_loop)]
+pub fn setup_batch(
+    view: &View,
+    sources: &[SourceTri],
+    first: usize,
+    emit: &mut impl FnMut(RasterTri),
+) {
+    const L: usize = BATCH;
+    let n = sources.len().min(L);
+    // Clip coordinates, lane-wise (`View::clip`): x, y, d, w per vertex.
+    let m = &view.rot;
+    let mut c = [[[0.0f32; L]; 4]; 3];
+    for j in 0..3 {
+        for l in 0..L {
+            let p = sources[l.min(n - 1)].p[j];
+            let vx = m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2];
+            let vy = m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2];
+            let vz = m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2];
+            let d = -vz;
+            c[j][0][l] = view.sx * vx;
+            c[j][1][l] = view.sy * vy;
+            c[j][2][l] = d;
+            c[j][3][l] = if view.perspective { d } else { 1.0 };
+        }
+    }
+    // Outcodes (`View::outcode`: NaN is outside) and the lanes' fate: 0 nothing to draw, 1
+    // lane-wise, 2 the scalar code.
+    let mut fate = [0u8; L];
+    for l in 0..L {
+        let (mut and, mut or) = (0x3fu8, 0u8);
+        for cj in &c {
+            let (x, y, d, w) = (cj[0][l], cj[1][l], cj[2][l], cj[3][l]);
+            let planes = [
+                d - view.near,
+                view.far - d,
+                x + view.gx * w,
+                view.gx * w - x,
+                y + view.gy * w,
+                view.gy * w - y,
+            ];
+            let mut o = 0u8;
+            for (b, v) in planes.iter().enumerate() {
+                o |= ((v.is_nan() || *v < 0.0) as u8) << b;
+            }
+            and &= o;
+            or |= o;
+        }
+        let drawn = l < n && sources[l].face != [0.0; 3] && and == 0;
+        fate[l] = if !drawn {
+            0
+        } else if or == 0 {
+            1
+        } else {
+            2
+        };
+    }
+    // A small triangle well inside the image in the lanes not computed lane-wise, so that every
+    // lane's arithmetic stays finite and in range.
+    const SPARE: [[f32; 4]; 3] = [
+        [0.0, 0.0, 1.0, 1.0],
+        [0.01, 0.0, 1.0, 1.0],
+        [0.0, 0.01, 1.0, 1.0],
+    ];
+    for j in 0..3 {
+        for q in 0..4 {
+            for l in 0..L {
+                if fate[l] != 1 {
+                    c[j][q][l] = SPARE[j][q];
+                }
+            }
+        }
+    }
+    let s = SUBPIXEL as f64;
+    let k = view.k as i64;
+    let mut iw = [[0.0f64; L]; 3];
+    let mut rx = [[0.0f64; L]; 3];
+    let mut ry = [[0.0f64; L]; 3];
+    let mut vx = [[0i32; L]; 3];
+    let mut vy = [[0i32; L]; 3];
+    let mut dd = [[0.0f32; L]; 3];
+    for j in 0..3 {
+        for l in 0..L {
+            let (cx, cy) = (c[j][0][l], c[j][1][l]);
+            let w = 1.0 / c[j][3][l] as f64;
+            iw[j][l] = w;
+            rx[j][l] = (cx as f64 * w + 1.0) * 0.5 * view.wv;
+            ry[j][l] = (1.0 - cy as f64 * w) * 0.5 * view.hv;
+            // Inside the guard band |r s| <= 2^29 (plus f32 rounding): `round_i32` in i32
+            // arithmetic. A lane beyond 2^30 (none should be) is set up by the scalar code.
+            let (x, y) = (rx[j][l] * s, ry[j][l] * s);
+            vx[j][l] = round_small(x);
+            vy[j][l] = round_small(y);
+            if !(x.abs() < SMALL && y.abs() < SMALL) && fate[l] == 1 {
+                fate[l] = 2;
+            }
+            dd[j][l] = c[j][2][l];
+        }
+    }
+    let mut area = [0i64; L];
+    for l in 0..L {
+        // Wrapping: exact for the coordinates below 2^30 that a lane-wise lane has (a lane set
+        // aside for the scalar code may hold anything, and its area is not used).
+        let (ax, ay) = (vx[0][l] as i64, vy[0][l] as i64);
+        let d = |a: i32, b: i64| (a as i64).wrapping_sub(b);
+        area[l] = d(vx[1][l], ax)
+            .wrapping_mul(d(vy[2][l], ay))
+            .wrapping_sub(d(vy[1][l], ay).wrapping_mul(d(vx[2][l], ax)));
+    }
+    // Orientation: vertices 1 and 2 swapped where the snapped area is negative.
+    for l in 0..L {
+        if area[l] < 0 {
+            for a in [&mut iw, &mut rx, &mut ry] {
+                let t = a[1][l];
+                a[1][l] = a[2][l];
+                a[2][l] = t;
+            }
+            for a in [&mut vx, &mut vy] {
+                let t = a[1][l];
+                a[1][l] = a[2][l];
+                a[2][l] = t;
+            }
+            let t = dd[1][l];
+            dd[1][l] = dd[2][l];
+            dd[2][l] = t;
+        }
+    }
+    let px = |f: i32| {
+        let v = (f as i64) >> SUBPIXEL_BITS;
+        if k == 1 { v } else { v.div_euclid(k) }
+    };
+    let mut bbox = [[0i32; 4]; L];
+    let mut origin = [[0i32; 2]; L];
+    let mut ox = [0.0f64; L];
+    let mut oy = [0.0f64; L];
+    let mut keep = [false; L];
+    for l in 0..L {
+        let x0 = vx[0][l].min(vx[1][l]).min(vx[2][l]);
+        let y0 = vy[0][l].min(vy[1][l]).min(vy[2][l]);
+        let x1 = vx[0][l].max(vx[1][l]).max(vx[2][l]);
+        let y1 = vy[0][l].max(vy[1][l]).max(vy[2][l]);
+        let b = [
+            px(x0).max(0),
+            px(y0).max(0),
+            px(x1).min(view.width as i64 - 1),
+            px(y1).min(view.height as i64 - 1),
+        ];
+        keep[l] = area[l] != 0 && b[0] <= b[2] && b[1] <= b[3];
+        bbox[l] = b.map(|b| b as i32);
+        origin[l] = [x0 >> SUBPIXEL_BITS, y0 >> SUBPIXEL_BITS];
+        ox[l] = origin[l][0] as f64;
+        oy[l] = origin[l][1] as f64;
+    }
+    // Interpolation planes from the unsnapped positions, or the snapped ones for slivers.
+    let mut cx = [[0.0f64; L]; 3];
+    let mut cy = [[0.0f64; L]; 3];
+    for l in 0..L {
+        let ua = (rx[1][l] - rx[0][l]) * (ry[2][l] - ry[0][l])
+            - (ry[1][l] - ry[0][l]) * (rx[2][l] - rx[0][l]);
+        let snapped_area = area[l].unsigned_abs() as f64 / (s * s);
+        let unsnapped_ok = ua > snapped_area / 1024.0;
+        for j in 0..3 {
+            cx[j][l] = if unsnapped_ok {
+                rx[j][l]
+            } else {
+                vx[j][l] as f64 / s
+            };
+            cy[j][l] = if unsnapped_ok {
+                ry[j][l]
+            } else {
+                vy[j][l] as f64 / s
+            };
+        }
+    }
+    // lambda_i = c + a (X - ox) + b (Y - oy), as `lambda_planes`.
+    let mut lam = [[[0.0f64; L]; 3]; 3];
+    let mut lam_ok = [false; L];
+    for l in 0..L {
+        let ar = (cx[1][l] - cx[0][l]) * (cy[2][l] - cy[0][l])
+            - (cy[1][l] - cy[0][l]) * (cx[2][l] - cx[0][l]);
+        lam_ok[l] = ar != 0.0 && ar.is_finite();
+        let inv = 1.0 / ar;
+        for i in 0..3 {
+            let (j, kk) = ((i + 1) % 3, (i + 2) % 3);
+            let dx = cx[kk][l] - cx[j][l];
+            let dy = cy[kk][l] - cy[j][l];
+            lam[i][0][l] = (dx * (oy[l] - cy[j][l]) - dy * (ox[l] - cx[j][l])) * inv;
+            lam[i][1][l] = -dy * inv;
+            lam[i][2][l] = dx * inv;
+        }
+    }
+    let mut planes = [[[0.0f32; 3]; 4]; L];
+    let mut finite = [true; L];
+    for l in 0..L {
+        let q = if view.perspective {
+            [iw[0][l], iw[1][l], iw[2][l]]
+        } else {
+            [1.0; 3]
+        };
+        let comb = |w: [f64; 3]| -> [f32; 3] {
+            let mut p = [0.0; 3];
+            for (c, v) in p.iter_mut().enumerate() {
+                *v = (lam[0][c][l] * w[0] + lam[1][c][l] * w[1] + lam[2][c][l] * w[2]) as f32;
+            }
+            p
+        };
+        let q_plane = comb(q);
+        planes[l] = [
+            q_plane,
+            comb([0.0, q[1], 0.0]),
+            comb([0.0, 0.0, q[2]]),
+            if view.perspective {
+                q_plane
+            } else {
+                comb([dd[0][l], dd[1][l], dd[2][l]].map(|d| -(d as f64)))
+            },
+        ];
+        finite[l] = planes[l].iter().flatten().all(|x| x.is_finite());
+    }
+    const E: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for l in 0..n {
+        let src = &sources[l];
+        let (source, mode) = ((first + l) as u32, src.shading);
+        if fate[l] == 2 || (fate[l] == 1 && keep[l] && !lam_ok[l]) {
+            // Clipping, or planes the scalar code would take from the snapped positions.
+            let v = [0, 1, 2].map(|j| ClipVertex {
+                c: view.clip(src.p[j]),
+                bary: E[j],
+            });
+            setup_polygon(view, source, mode, &v, emit);
+            continue;
+        }
+        if fate[l] == 0 || !keep[l] || !finite[l] {
+            continue;
+        }
+        let front = area[l] < 0;
+        emit(RasterTri {
+            v: [0, 1, 2].map(|j| [vx[j][l], vy[j][l]]),
+            bbox: bbox[l],
+            origin: origin[l],
+            planes: planes[l],
+            bary: if front { [E[0], E[2], E[1]] } else { E },
+            source,
+            mode,
+            front,
+        });
+    }
+}
+
+/// Magnitude below which [`round_small`] is `round_i32`.
+const SMALL: f64 = (1u64 << 30) as f64;
+
+/// `round_i32(x)` for |x| < [`SMALL`] (snapping inside the guard band gives |x| <= 2^29), in i32
+/// arithmetic, which vectorises: the truncation is exact in range, and so is `x - t`. Out of
+/// range the result is meaningless (wrapping, never a panic) and the caller does not use it.
+#[inline(always)]
+fn round_small(x: f64) -> i32 {
+    let t = x as i32;
+    let frac = x - t as f64;
+    t.wrapping_add((frac >= 0.5) as i32)
+        .wrapping_sub((frac <= -0.5) as i32)
+}
+
 #[cfg(test)]
 mod round_tests {
     use super::round_i32;
@@ -499,5 +775,124 @@ mod round_tests {
         for x in xs {
             assert_eq!(round_i32(x), x.round() as i32, "x = {x:e}");
         }
+    }
+}
+
+#[cfg(test)]
+mod batch_tests {
+    use super::*;
+    use crate::scene::{Camera, Projection};
+
+    fn key(t: &RasterTri) -> Vec<u64> {
+        let mut k: Vec<u64> = t.v.iter().flatten().map(|&x| x as u32 as u64).collect();
+        k.extend(t.bbox.iter().map(|&x| x as u32 as u64));
+        k.extend(t.origin.iter().map(|&x| x as u32 as u64));
+        k.extend(t.planes.iter().flatten().map(|x| x.to_bits() as u64));
+        k.extend(t.bary.iter().flatten().map(|x| x.to_bits() as u64));
+        k.extend([t.source as u64, t.mode as u64, t.front as u64]);
+        k
+    }
+
+    fn camera(projection: Projection) -> Camera {
+        Camera {
+            eye: glam::DVec3::ZERO,
+            target: glam::DVec3::new(0.0, 0.0, -1.0),
+            up: glam::DVec3::Y,
+            projection,
+            width: 97,
+            height: 61,
+            near: 0.1,
+            far: 100.0,
+        }
+    }
+
+    /// xorshift64: deterministic test input.
+    struct Rng(u64);
+    impl Rng {
+        fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// `setup_batch` emits what `setup_polygon` emits for each of its triangles, bit for bit, in
+    /// order: for perspective and orthographic views, 1 and 4 samples per pixel, batches of every
+    /// length, and triangles of every kind (inside, crossing the near plane and the image edge,
+    /// behind the eye, off the image, huge, tiny, slivers, repeated vertices, zero face normal).
+    #[test]
+    fn batch_setup_is_the_scalar_setup_bit_for_bit() {
+        let mut rng = Rng(0x2545f4914f6cdd1d);
+        let mut checked = 0;
+        for projection in [
+            Projection::Perspective { fov_y_deg: 60.0 },
+            Projection::Orthographic { height: 3.0 },
+        ] {
+            for k in [1, 2] {
+                let view = View::new(&camera(projection), k);
+                for round in 0..400 {
+                    let len = 1 + round % BATCH;
+                    let mut srcs = Vec::new();
+                    for i in 0..len {
+                        let kind = (round * 7 + i * 3) % 9;
+                        let (scale, spread) = match kind {
+                            0 => (0.05, 1.0), // small, in view
+                            1 => (3.0, 2.0),  // large: crosses the image edge, often the near plane
+                            2 => (1e-4, 1.0), // tiny
+                            3 => (1e5, 1.0),  // huge: the guard band
+                            4 => (0.5, 30.0), // anywhere, behind the eye too
+                            _ => (0.2, 1.5),
+                        };
+                        let c = [
+                            (rng.unit() - 0.5) * 2.0 * spread,
+                            (rng.unit() - 0.5) * 2.0 * spread,
+                            -(rng.unit() * 4.0 * spread) + 0.5,
+                        ];
+                        let mut p = [[0.0f32; 3]; 3];
+                        for v in &mut p {
+                            for a in 0..3 {
+                                v[a] = c[a] + (rng.unit() - 0.5) * scale;
+                            }
+                        }
+                        match kind {
+                            6 => p[2] = p[1],                                          // repeated vertex
+                            7 => p[2] = [0.5 * (p[0][0] + p[1][0]), p[1][1], p[1][2]], // sliver
+                            _ => {}
+                        }
+                        let face = if kind == 8 { [0.0; 3] } else { [0.0, 0.0, 1.0] };
+                        srcs.push(SourceTri {
+                            p,
+                            n: [[0.0; 3]; 3],
+                            face,
+                            colour: [[0.0; 3]; 3],
+                            material: 0,
+                            shading: [Shading::Flat, Shading::Gouraud, Shading::Phong][i % 3],
+                        });
+                    }
+                    let first = 1000 * round;
+                    let mut batch = Vec::new();
+                    setup_batch(&view, &srcs, first, &mut |t| batch.push(key(&t)));
+                    let mut scalar = Vec::new();
+                    for (i, s) in srcs.iter().enumerate() {
+                        if s.face == [0.0; 3] {
+                            continue;
+                        }
+                        let e = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                        let v = [0, 1, 2].map(|j| ClipVertex {
+                            c: view.clip(s.p[j]),
+                            bary: e[j],
+                        });
+                        setup_polygon(&view, (first + i) as u32, s.shading, &v, &mut |t| {
+                            scalar.push(key(&t))
+                        });
+                    }
+                    assert_eq!(batch, scalar, "{projection:?}, k {k}, round {round}");
+                    checked += scalar.len();
+                }
+            }
+        }
+        // Most of them are drawn (the comparison is not of empty lists).
+        assert!(checked > 2000, "{checked}");
     }
 }
