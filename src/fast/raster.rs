@@ -68,21 +68,36 @@ const _: () = assert!(std::mem::size_of::<SourceTri>() == 128);
 /// stalled the pixel loop. A hint only: it changes no result.
 #[inline(always)]
 fn prefetch_source(src: &SourceTri) {
+    prefetch(src);
+}
+
+/// Asks the memory system for every cache line of `*v` (a hint that never faults and changes no
+/// result).
+#[inline(always)]
+fn prefetch<T>(v: &T) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p = src as *const SourceTri as *const i8;
-        // SAFETY: prefetching is a hint that never faults; the addresses are inside `*src`
-        // (offsets below size_of::<SourceTri>() = 128, checked at compile time below).
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.add(64));
-            _mm_prefetch::<_MM_HINT_T0>(p.add(127));
+        let p = v as *const T as *const i8;
+        let size = std::mem::size_of::<T>();
+        let mut at = 0;
+        while at < size {
+            // SAFETY: prefetching is a hint that never faults; p + at is inside `*v`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(at)) };
+            at += 64;
         }
+        // SAFETY: as above; the last byte of `*v` (its line when `*v` straddles one more).
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(size - 1)) };
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = src;
+    let _ = v;
 }
+
+/// How many triangles ahead the tile loops ask for a raster triangle ([`prefetch`]): the
+/// setup triangles (~140 bytes each, ~11 MB for 81,920) are long out of cache when a tile reads
+/// them, and the first read of each was the largest single stall of the visibility phase in
+/// `perf annotate`.
+const AHEAD: usize = 4;
 
 /// Binned setup results of one run of consecutive primitives.
 #[derive(Debug, Default)]
@@ -247,6 +262,9 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 // most back faces are hidden behind front faces and cost a few comparisons.
                 let sources = f.sources;
                 for n in 0..buf.front.len() {
+                    if let Some(&a) = buf.front.get(n + AHEAD) {
+                        prefetch(tri(buf.tris[a as usize]));
+                    }
                     let j = buf.front[n];
                     let t = tri(buf.tris[j as usize]);
                     prefetch_source(&sources[t.source as usize]);
@@ -255,6 +273,9 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 if !buf.back.is_empty() {
                     far_depths(buf);
                     for n in 0..buf.back.len() {
+                        if let Some(&a) = buf.back.get(n + AHEAD) {
+                            prefetch(tri(buf.tris[a as usize]));
+                        }
                         let j = buf.back[n];
                         let t = tri(buf.tris[j as usize]);
                         if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
