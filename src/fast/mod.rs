@@ -98,6 +98,11 @@ pub enum FastError {
 
 /// Renders `scene`: linear RGB with coverage as alpha (f32 results stored as f64), row 0 at the
 /// top, `scene.camera.width x height` pixels.
+///
+/// Memory: besides the image, a frame uses ~300 bytes per triangle of working memory (source
+/// and setup triangles, bins), which is kept after the frame for the next one (one set per
+/// process, for scenes of up to 2^20 triangles), so that a frame does not pay for newly mapped
+/// memory.
 pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
     let mut img = Image::new(0, 0, [0.0; 4]);
     render_into(scene, opts, &mut img)?;
