@@ -109,7 +109,7 @@ pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
     Ok(img)
 }
 
-/// [`render`] into an existing image, reusing its memory when it has the scene's size (every
+/// [`render()`] into an existing image, reusing its memory when it has the scene's size (every
 /// pixel is overwritten). For animation loops and benchmarks: a fresh 1024 x 1024 RGBA f64 image
 /// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
 pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
@@ -119,7 +119,7 @@ pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result
 
 /// For every pixel (row-major), how many triangles cover its sample: the rasterizer's coverage
 /// with depth testing and shading off, through the same setup, bins, blocks and edge functions
-/// as [`render`]. A mesh that tiles a region must give exactly 1 inside it (SPEC section 3).
+/// as [`render()`]. A mesh that tiles a region must give exactly 1 inside it (SPEC section 3).
 /// Uses one sample per pixel whatever the scene's `samples_per_pixel`.
 pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, FastError> {
     let mut s = scene.clone();
