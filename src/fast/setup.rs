@@ -468,6 +468,9 @@ pub fn setup_batch(
 ) {
     const L: usize = BATCH;
     let n = sources.len().min(L);
+    if n == 0 {
+        return;
+    }
     // Clip coordinates, lane-wise (`View::clip`): x, y, d, w per vertex.
     let m = &view.rot;
     let mut c = [[[0.0f32; L]; 4]; 3];
@@ -871,6 +874,12 @@ mod batch_tests {
                         });
                     }
                     let first = 1000 * round;
+                    if round == 0 {
+                        // An empty batch sets up nothing.
+                        let mut none = 0;
+                        setup_batch(&view, &[], first, &mut |_| none += 1);
+                        assert_eq!(none, 0);
+                    }
                     let mut batch = Vec::new();
                     setup_batch(&view, &srcs, first, &mut |t| batch.push(key(&t)));
                     let mut scalar = Vec::new();
