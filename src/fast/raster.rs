@@ -80,6 +80,9 @@ fn prefetch<T>(v: &T) {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
         let p = v as *const T as *const i8;
         let size = std::mem::size_of::<T>();
+        if size == 0 {
+            return;
+        }
         let mut at = 0;
         while at < size {
             // SAFETY: prefetching is a hint that never faults; p + at is inside `*v`.
