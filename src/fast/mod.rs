@@ -99,7 +99,7 @@ pub enum FastError {
 /// Renders `scene`: linear RGB with coverage as alpha (f32 results stored as f64), row 0 at the
 /// top, `scene.camera.width x height` pixels.
 ///
-/// Memory: besides the image, a frame uses ~300 bytes per triangle of working memory (source
+/// Memory: besides the image, a frame uses ~270 bytes per triangle of working memory (source
 /// and setup triangles, bins), which is kept after the frame for the next one (one set per
 /// process, for scenes of up to 2^20 triangles), so that a frame does not pay for newly mapped
 /// memory.

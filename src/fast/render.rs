@@ -169,8 +169,8 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
         // |P| 1e5 gives 1e-11 absolute), narrowed once.
         let face = t.face_normal().map_or([0.0; 3], f3);
         let d = t.p.map(|v| v - eye);
-        for v in &d {
-            far = far.max(v.abs().max_element());
+        for &v in &d {
+            far = far.max(eye_distance(v));
         }
         let p = d.map(f3);
         // Raw vertex normals (zero where none could be had): Phong interpolates them as they are.
@@ -231,6 +231,12 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
     far
 }
 
+/// The range check's measure of a camera-relative point: its largest coordinate magnitude.
+#[inline(always)]
+fn eye_distance(d: DVec3) -> f64 {
+    d.abs().max_element()
+}
+
 type SetupFn = fn(&View, &[SourceTri], usize, usize, usize, &mut Chunk);
 
 /// Setup and binning of `sources`, the source triangles `first..first + sources.len()`
@@ -288,9 +294,7 @@ pub(crate) fn render_with(
         .lights
         .iter()
         .filter_map(|l| match l {
-            crate::scene::Light::Point { position, .. } => {
-                Some((*position - eye).abs().max_element())
-            }
+            crate::scene::Light::Point { position, .. } => Some(eye_distance(*position - eye)),
             _ => None,
         })
         .fold(0.0, f64::max);
@@ -304,7 +308,7 @@ pub(crate) fn render_with(
             .triangles
             .iter()
             .flat_map(|t| t.p)
-            .map(|p| (p - eye).abs().max_element())
+            .map(|p| eye_distance(p - eye))
             .fold(0.0, f64::max);
         return Err(out_of_range(lights_far.max(verts)));
     }
@@ -363,7 +367,7 @@ fn render_inner(
         colour: [[0.0; 3]; 3],
     };
     // The previous frame's working memory, when there is one (its vectors keep their capacity):
-    // a fresh ~25 MB of sources and setup triangles per 81,920-triangle frame is newly mapped
+    // a fresh ~22 MB of sources and setup triangles per 81,920-triangle frame is newly mapped
     // memory, whose page faults and kernel zeroing showed in profiles (3-5% of a frame).
     let mut scratch = take_scratch();
     let sources = &mut scratch.sources;
@@ -508,8 +512,9 @@ struct Scratch {
 /// frame rendered while another runs makes its own).
 static SCRATCH: std::sync::Mutex<Option<Scratch>> = std::sync::Mutex::new(None);
 
-/// Largest scene (triangles) whose working memory is kept between frames: ~300 bytes per
-/// triangle, so at most ~300 MB stays allocated after a frame.
+/// Largest scene (triangles) whose working memory is kept between frames: ~270 bytes per
+/// triangle (a 128-byte source, a 140-byte setup triangle, its bin entries), so at most ~280 MB
+/// stays allocated after a frame.
 const KEEP_SCRATCH_TRIANGLES: usize = 1 << 20;
 
 fn take_scratch() -> Scratch {

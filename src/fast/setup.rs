@@ -471,41 +471,16 @@ pub fn setup_batch(
     if n == 0 {
         return;
     }
-    // Clip coordinates, lane-wise (`View::clip`): x, y, d, w per vertex.
-    let m = &view.rot;
+    // Clip coordinates (`View::clip`), stored lane-wise: x, y, d, w per vertex; outcodes
+    // (`View::outcode`) and the lanes' fate: 0 nothing to draw, 1 lane-wise, 2 the scalar code.
     let mut c = [[[0.0f32; L]; 4]; 3];
-    for j in 0..3 {
-        for l in 0..L {
-            let p = sources[l.min(n - 1)].p[j];
-            let vx = m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2];
-            let vy = m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2];
-            let vz = m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2];
-            let d = -vz;
-            c[j][0][l] = view.sx * vx;
-            c[j][1][l] = view.sy * vy;
-            c[j][2][l] = d;
-            c[j][3][l] = if view.perspective { d } else { 1.0 };
-        }
-    }
-    // Outcodes (`View::outcode`: NaN is outside) and the lanes' fate: 0 nothing to draw, 1
-    // lane-wise, 2 the scalar code.
     let mut fate = [0u8; L];
     for l in 0..L {
         let (mut and, mut or) = (0x3fu8, 0u8);
-        for cj in &c {
-            let (x, y, d, w) = (cj[0][l], cj[1][l], cj[2][l], cj[3][l]);
-            let planes = [
-                d - view.near,
-                view.far - d,
-                x + view.gx * w,
-                view.gx * w - x,
-                y + view.gy * w,
-                view.gy * w - y,
-            ];
-            let mut o = 0u8;
-            for (b, v) in planes.iter().enumerate() {
-                o |= ((v.is_nan() || *v < 0.0) as u8) << b;
-            }
+        for j in 0..3 {
+            let v = view.clip(sources[l.min(n - 1)].p[j]);
+            [c[j][0][l], c[j][1][l], c[j][2][l], c[j][3][l]] = [v.x, v.y, v.d, v.w];
+            let o = view.outcode(&v);
             and &= o;
             or |= o;
         }
