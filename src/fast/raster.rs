@@ -207,8 +207,11 @@ struct Prepared {
 
 /// Renders one row of tiles (`ty`) into `out` (the image rows of that tile row, full width).
 /// Returns the index in `out` of the first (row-major) pixel holding a non-finite value, if any.
+/// `AVX`: compiled into the AVX2 entry point, which runs only on a CPU that has AVX2
+/// ([`super::Isa::Avx2`]); the hottest loop then uses AVX2 instructions directly
+/// ([`narrow_rows_avx2`]).
 #[inline(always)]
-pub fn tile_row<const S: u8, const R: bool, const A: bool>(
+pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
     f: &Frame,
     ty: usize,
     out: &mut [[f64; 4]],
@@ -271,7 +274,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                     let j = buf.front[n];
                     let t = tri(buf.tris[j as usize]);
                     prefetch_source(&sources[t.source as usize]);
-                    visibility::<false>(f, t, j, [x0, y0], [tw, th], s, buf);
+                    visibility::<false, AVX>(f, t, j, [x0, y0], [tw, th], s, buf);
                 }
                 if !buf.back.is_empty() {
                     far_depths(buf);
@@ -283,7 +286,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                         let t = tri(buf.tris[j as usize]);
                         if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
                             prefetch_source(&sources[t.source as usize]);
-                            visibility::<true>(f, t, j, [x0, y0], [tw, th], s, buf);
+                            visibility::<true, AVX>(f, t, j, [x0, y0], [tw, th], s, buf);
                         }
                     }
                 }
@@ -291,7 +294,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool>(
                 // Painter's order (the last drawn wins), coverage counting, and the z-buffer
                 // when asked for plain draw order.
                 for j in 0..buf.tris.len() as u32 {
-                    visibility::<false>(
+                    visibility::<false, AVX>(
                         f,
                         tri(buf.tris[j as usize]),
                         j,
@@ -532,7 +535,7 @@ fn hidden(
 /// the triangle is processed after triangles drawn later than itself, so it also takes a
 /// sample whose key equals the held one when the holder was drawn later (a larger id).
 #[inline(always)]
-fn visibility<const ORDERED: bool>(
+fn visibility<const ORDERED: bool, const AVX: bool>(
     f: &Frame,
     t: &RasterTri,
     id: u32,
@@ -612,6 +615,25 @@ fn visibility<const ORDERED: bool>(
                 step[e] = edges[e].step_y as i32;
                 lanes[e] = J8::ramp(0, edges[e].step_x as i32);
             }
+            #[cfg(target_arch = "x86_64")]
+            if AVX && !f.count {
+                let rows = NarrowRows {
+                    bx,
+                    ys: [ly0, ly1],
+                    valid: size[0].saturating_sub(bx).min(LANES),
+                    row: r32,
+                    step,
+                    step_x: [0, 1, 2].map(|e| edges[e].step_x as i32),
+                    id,
+                    key: [kc, ka, kb],
+                    key_lane: klane.0,
+                    depth_test: f.depth_test,
+                };
+                // SAFETY: AVX is true only in the AVX2 entry point, which runs only after the CPU
+                // was found to have AVX2 (`Isa::detect`).
+                unsafe { narrow_rows_avx2::<ORDERED>(&rows, buf) };
+                return;
+            }
             for y in ly0..=ly1 {
                 let mut cov = valid_x;
                 for e in 0..3 {
@@ -680,6 +702,92 @@ fn visibility<const ORDERED: bool>(
             bx += BLOCK;
         }
         by += BLOCK;
+    }
+}
+
+/// What [`narrow_rows_avx2`] needs of a narrow triangle: the 32-bit edge values at the window's
+/// first sample of row `ys[0]`, their steps per row and per lane, and the depth key plane.
+#[cfg(target_arch = "x86_64")]
+struct NarrowRows {
+    /// The window's first pixel column (tile-local); `valid` of its lanes are inside the tile.
+    bx: usize,
+    valid: usize,
+    /// First and last row (inclusive).
+    ys: [usize; 2],
+    row: [i32; 3],
+    step: [i32; 3],
+    step_x: [i32; 3],
+    id: u32,
+    /// (c, a, b) of the depth key at tile-local pixels, and its f32 lane offsets.
+    key: [f64; 3],
+    key_lane: [f32; LANES],
+    depth_test: bool,
+}
+
+/// The narrow path of [`visibility`] with 32-bit edge values (its commonest case), written with
+/// AVX2 instructions: the same integers, compares and f32 operations as the portable code
+/// (`J8` coverage, then [`samples`]), so the same bits. Written out because LLVM compiled the
+/// portable form of this loop half scalar (lane masks assembled with `cmov` and `pinsrw`, the
+/// 8-lane rows loaded and stored in pieces), about three times the instructions.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn narrow_rows_avx2<const ORDERED: bool>(r: &NarrowRows, buf: &mut TileBuf) {
+    use std::arch::x86_64::*;
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(r.valid as i32), lane);
+    let lanes = r
+        .step_x
+        .map(|s| _mm256_mullo_epi32(lane, _mm256_set1_epi32(s)));
+    let ids = _mm256_set1_epi32(r.id as i32);
+    // SAFETY: reads the LANES floats of `key_lane`.
+    let key_lane = unsafe { _mm256_loadu_ps(r.key_lane.as_ptr()) };
+    let [kc, ka, kb] = r.key;
+    let mut e = r.row;
+    for y in r.ys[0]..=r.ys[1] {
+        // A lane is covered when all three edge values are >= 0: none has its sign bit set.
+        let v0 = _mm256_add_epi32(_mm256_set1_epi32(e[0]), lanes[0]);
+        let v1 = _mm256_add_epi32(_mm256_set1_epi32(e[1]), lanes[1]);
+        let v2 = _mm256_add_epi32(_mm256_set1_epi32(e[2]), lanes[2]);
+        let neg = _mm256_srai_epi32::<31>(_mm256_or_si256(_mm256_or_si256(v0, v1), v2));
+        let cov = _mm256_andnot_si256(neg, valid);
+        for k in 0..3 {
+            e[k] += r.step[k];
+        }
+        if _mm256_testz_si256(cov, cov) != 0 {
+            continue;
+        }
+        let base = y * TILE + r.bx;
+        let held_id = buf.id[base..base + LANES].as_mut_ptr();
+        // SAFETY: `held_id` points at LANES u32 of `buf.id` (the slice above).
+        let old_ids = unsafe { _mm256_loadu_si256(held_id as *const __m256i) };
+        let pass = if r.depth_test {
+            let held = buf.depth[base..base + LANES].as_mut_ptr();
+            let key = _mm256_add_ps(
+                _mm256_set1_ps((kc + ka * r.bx as f64 + kb * y as f64) as f32),
+                key_lane,
+            );
+            // SAFETY: `held` points at LANES f32 of `buf.depth` (the slice above).
+            let old = unsafe { _mm256_loadu_ps(held) };
+            let mut nearer = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(key, old));
+            if ORDERED {
+                let tie = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_EQ_OQ>(key, old));
+                let earlier = _mm256_cmpgt_epi32(old_ids, ids);
+                nearer = _mm256_or_si256(nearer, _mm256_and_si256(tie, earlier));
+            }
+            let pass = _mm256_and_si256(cov, nearer);
+            let d = _mm256_blendv_ps(old, key, _mm256_castsi256_ps(pass));
+            // SAFETY: as for the load.
+            unsafe { _mm256_storeu_ps(held, d) };
+            pass
+        } else {
+            cov
+        };
+        let new_ids = _mm256_blendv_epi8(old_ids, ids, pass);
+        // SAFETY: as for the load of `old_ids`.
+        unsafe { _mm256_storeu_si256(held_id as *mut __m256i, new_ids) };
     }
 }
 

@@ -45,7 +45,7 @@ macro_rules! entry {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
         fn tile_avx2(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) -> Option<usize> {
-            tile_row::<$s, $r, $a>(f, ty, out, b)
+            tile_row::<$s, $r, $a, true>(f, ty, out, b)
         }
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
@@ -65,7 +65,7 @@ macro_rules! entry {
             out: &mut [[f64; 4]],
             b: &mut TileBuf,
         ) -> Option<usize> {
-            tile_row::<$s, $r, $a>(f, ty, out, b)
+            tile_row::<$s, $r, $a, false>(f, ty, out, b)
         }
         fn src_portable(
             sc: &Scene,
