@@ -209,7 +209,7 @@ struct Prepared {
 /// Returns the index in `out` of the first (row-major) pixel holding a non-finite value, if any.
 /// `AVX`: compiled into the AVX2 entry point, which runs only on a CPU that has AVX2
 /// ([`super::Isa::Avx2`]); the hottest loop then uses AVX2 instructions directly
-/// ([`narrow_rows_avx2`]).
+/// ([`rows_avx2`]).
 #[inline(always)]
 pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
     f: &Frame,
@@ -617,7 +617,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
             }
             #[cfg(target_arch = "x86_64")]
             if AVX && !f.count {
-                let rows = NarrowRows {
+                let rows = Rows8 {
                     bx,
                     ys: [ly0, ly1],
                     valid: size[0].saturating_sub(bx).min(LANES),
@@ -631,7 +631,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                 };
                 // SAFETY: AVX is true only in the AVX2 entry point, which runs only after the CPU
                 // was found to have AVX2 (`Isa::detect`).
-                unsafe { narrow_rows_avx2::<ORDERED>(&rows, buf) };
+                unsafe { rows_avx2::<ORDERED>(&rows, buf) };
                 return;
             }
             for y in ly0..=ly1 {
@@ -679,11 +679,42 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                     full = false;
                 }
             }
+            // Only the rows of the block inside the triangle's bounding box.
+            let r0 = ly0.saturating_sub(by);
+            let r1 = (ly1 - by).min(BLOCK - 1);
+            #[cfg(target_arch = "x86_64")]
+            if AVX && !f.count && !reject {
+                // The block's rows in 32-bit lanes when their edge values provably fit (as in
+                // the narrow path); a fully covered block gives `valid` lanes from the edge test
+                // too (all its values are >= 0).
+                let row = [0, 1, 2].map(|e| eb[e] + r0 as i64 * edges[e].step_y);
+                let fits = (0..3).all(|e| {
+                    row[e].abs()
+                        + (LANES as i64 - 1) * edges[e].step_x.abs()
+                        + (r1 - r0) as i64 * edges[e].step_y.abs()
+                        < 1 << 30
+                });
+                if fits {
+                    let rows = Rows8 {
+                        bx,
+                        ys: [by + r0, by + r1],
+                        valid: size[0].saturating_sub(bx).min(LANES),
+                        row: row.map(|v| v as i32),
+                        step: [0, 1, 2].map(|e| edges[e].step_y as i32),
+                        step_x: [0, 1, 2].map(|e| edges[e].step_x as i32),
+                        id,
+                        key: [kc, ka, kb],
+                        key_lane: klane.0,
+                        depth_test: f.depth_test,
+                    };
+                    // SAFETY: AVX is true only in the AVX2 entry point (see above).
+                    unsafe { rows_avx2::<ORDERED>(&rows, buf) };
+                    bx += BLOCK;
+                    continue;
+                }
+            }
             if !reject {
                 let valid_x = M8::first(size[0].saturating_sub(bx).min(LANES));
-                // Only the rows of the block inside the triangle's bounding box.
-                let r0 = ly0.saturating_sub(by);
-                let r1 = (ly1 - by).min(BLOCK - 1);
                 for r in r0..=r1 {
                     let y = by + r;
                     let cov = if full {
@@ -705,10 +736,10 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
     }
 }
 
-/// What [`narrow_rows_avx2`] needs of a narrow triangle: the 32-bit edge values at the window's
+/// What [`rows_avx2`] needs of a narrow triangle: the 32-bit edge values at the window's
 /// first sample of row `ys[0]`, their steps per row and per lane, and the depth key plane.
 #[cfg(target_arch = "x86_64")]
-struct NarrowRows {
+struct Rows8 {
     /// The window's first pixel column (tile-local); `valid` of its lanes are inside the tile.
     bx: usize,
     valid: usize,
@@ -734,7 +765,7 @@ struct NarrowRows {
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn narrow_rows_avx2<const ORDERED: bool>(r: &NarrowRows, buf: &mut TileBuf) {
+unsafe fn rows_avx2<const ORDERED: bool>(r: &Rows8, buf: &mut TileBuf) {
     use std::arch::x86_64::*;
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let valid = _mm256_cmpgt_epi32(_mm256_set1_epi32(r.valid as i32), lane);
