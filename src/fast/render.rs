@@ -253,7 +253,7 @@ fn setup_chunk(
     let tris = &mut chunk.tris;
     tris.clear();
     for (b, batch) in sources.chunks(BATCH).enumerate() {
-        setup_batch(view, batch, first + b * BATCH, &mut |t| tris.push(t));
+        setup_batch(view, batch, first + b * BATCH, tris);
     }
     bin(chunk, tx, ty)
 }

@@ -460,12 +460,7 @@ pub const BATCH: usize = 8;
 #[inline(always)]
 // Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
 #[allow(clippy::needless_range_loop)]
-pub fn setup_batch(
-    view: &View,
-    sources: &[SourceTri],
-    first: usize,
-    emit: &mut impl FnMut(RasterTri),
-) {
+pub fn setup_batch(view: &View, sources: &[SourceTri], first: usize, tris: &mut Vec<RasterTri>) {
     const L: usize = BATCH;
     let n = sources.len().min(L);
     if n == 0 {
@@ -567,8 +562,11 @@ pub fn setup_batch(
         let v = (f as i64) >> SUBPIXEL_BITS;
         if k == 1 { v } else { v.div_euclid(k) }
     };
-    let mut bbox = [[0i32; 4]; L];
-    let mut origin = [[0i32; 2]; L];
+    // Results lane-major (index [field][lane]) like the other lane arrays: each lane's value is
+    // later read alone, and a whole per-lane group read at once (as a [[i32; 4]; L] gave) stalled
+    // on its element-wise stores (see the end of this function).
+    let mut bbox = [[0i32; L]; 4];
+    let mut origin = [[0i32; L]; 2];
     let mut ox = [0.0f64; L];
     let mut oy = [0.0f64; L];
     let mut keep = [false; L];
@@ -584,10 +582,13 @@ pub fn setup_batch(
             px(y1).min(view.height as i64 - 1),
         ];
         keep[l] = area[l] != 0 && b[0] <= b[2] && b[1] <= b[3];
-        bbox[l] = b.map(|b| b as i32);
-        origin[l] = [x0 >> SUBPIXEL_BITS, y0 >> SUBPIXEL_BITS];
-        ox[l] = origin[l][0] as f64;
-        oy[l] = origin[l][1] as f64;
+        for k in 0..4 {
+            bbox[k][l] = b[k] as i32;
+        }
+        origin[0][l] = x0 >> SUBPIXEL_BITS;
+        origin[1][l] = y0 >> SUBPIXEL_BITS;
+        ox[l] = origin[0][l] as f64;
+        oy[l] = origin[1][l] as f64;
     }
     // Interpolation planes from the unsnapped positions, or the snapped ones for slivers.
     let mut cx = [[0.0f64; L]; 3];
@@ -627,7 +628,7 @@ pub fn setup_batch(
             lam[i][2][l] = dx * inv;
         }
     }
-    let mut planes = [[[0.0f32; 3]; 4]; L];
+    let mut planes = [[[0.0f32; L]; 3]; 4];
     let mut finite = [true; L];
     for l in 0..L {
         let q = if view.perspective {
@@ -643,7 +644,7 @@ pub fn setup_batch(
             p
         };
         let q_plane = comb(q);
-        planes[l] = [
+        let lp = [
             q_plane,
             comb([0.0, q[1], 0.0]),
             comb([0.0, 0.0, q[2]]),
@@ -653,7 +654,12 @@ pub fn setup_batch(
                 comb([dd[0][l], dd[1][l], dd[2][l]].map(|d| -(d as f64)))
             },
         ];
-        finite[l] = planes[l].iter().flatten().all(|x| x.is_finite());
+        for k in 0..4 {
+            for c in 0..3 {
+                planes[k][c][l] = lp[k][c];
+            }
+        }
+        finite[l] = lp.iter().flatten().all(|x| x.is_finite());
     }
     const E: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for l in 0..n {
@@ -665,23 +671,45 @@ pub fn setup_batch(
                 c: view.clip(src.p[j]),
                 bary: E[j],
             });
-            setup_polygon(view, source, mode, &v, emit);
+            setup_polygon(view, source, mode, &v, &mut |t| tris.push(t));
             continue;
         }
         if fate[l] == 0 || !keep[l] || !finite[l] {
             continue;
         }
         let front = area[l] < 0;
-        emit(RasterTri {
-            v: [0, 1, 2].map(|j| [vx[j][l], vy[j][l]]),
-            bbox: bbox[l],
-            origin: origin[l],
-            planes: planes[l],
-            bary: if front { [E[0], E[2], E[1]] } else { E },
-            source,
-            mode,
-            front,
-        });
+        let bary = if front { [E[0], E[2], E[1]] } else { E };
+        // Written field by field into the vector's memory: built whole, the triangle was a stack
+        // temporary assembled from stores of several widths and then copied with wide loads,
+        // which stalled (store-to-load forwarding fails on such loads); `perf annotate` showed it
+        // as the largest single cost of setup.
+        tris.reserve(1);
+        let t = tris.spare_capacity_mut()[0].as_mut_ptr();
+        // SAFETY: `t` points at the vector's first unused slot (reserved above: in bounds and
+        // aligned); every field of the RasterTri is written before `set_len` makes it part of
+        // the vector, and nothing reads it before.
+        unsafe {
+            for j in 0..3 {
+                (&raw mut (*t).v[j][0]).write(vx[j][l]);
+                (&raw mut (*t).v[j][1]).write(vy[j][l]);
+                for c in 0..3 {
+                    (&raw mut (*t).bary[j][c]).write(bary[j][c]);
+                }
+            }
+            for k in 0..4 {
+                (&raw mut (*t).bbox[k]).write(bbox[k][l]);
+                for c in 0..3 {
+                    (&raw mut (*t).planes[k][c]).write(planes[k][c][l]);
+                }
+            }
+            for k in 0..2 {
+                (&raw mut (*t).origin[k]).write(origin[k][l]);
+            }
+            (&raw mut (*t).source).write(source);
+            (&raw mut (*t).mode).write(mode);
+            (&raw mut (*t).front).write(front);
+            tris.set_len(tris.len() + 1);
+        }
     }
 }
 
@@ -852,11 +880,15 @@ mod batch_tests {
                     if round == 0 {
                         // An empty batch sets up nothing.
                         let mut none = 0;
-                        setup_batch(&view, &[], first, &mut |_| none += 1);
+                        let mut none_tris = Vec::new();
+                        setup_batch(&view, &[], first, &mut none_tris);
+                        none += none_tris.len();
                         assert_eq!(none, 0);
                     }
                     let mut batch = Vec::new();
-                    setup_batch(&view, &srcs, first, &mut |t| batch.push(key(&t)));
+                    let mut tris = Vec::new();
+                    setup_batch(&view, &srcs, first, &mut tris);
+                    batch.extend(tris.iter().map(key));
                     let mut scalar = Vec::new();
                     for (i, s) in srcs.iter().enumerate() {
                         if s.face == [0.0; 3] {
