@@ -242,7 +242,7 @@ type SetupFn = fn(&View, &[SourceTri], usize, usize, usize, &mut Chunk);
 /// Setup and binning of `sources`, the source triangles `first..first + sources.len()`
 /// (z-buffer order: the scene's), into `chunk` (its vectors reused).
 #[inline(always)]
-fn setup_chunk(
+fn setup_chunk<const AVX: bool>(
     view: &View,
     sources: &[SourceTri],
     first: usize,
@@ -253,7 +253,7 @@ fn setup_chunk(
     let tris = &mut chunk.tris;
     tris.clear();
     for (b, batch) in sources.chunks(BATCH).enumerate() {
-        setup_batch(view, batch, first + b * BATCH, tris);
+        setup_batch::<AVX>(view, batch, first + b * BATCH, tris);
     }
     bin(chunk, tx, ty)
 }
@@ -264,13 +264,13 @@ fn setup_fn(isa: Isa) -> SetupFn {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn avx2(v: &View, s: &[SourceTri], first: usize, tx: usize, ty: usize, c: &mut Chunk) {
-        setup_chunk(v, s, first, tx, ty, c)
+        setup_chunk::<true>(v, s, first, tx, ty, c)
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
         Isa::Avx2 => |v, s, first, tx, ty, c| unsafe { avx2(v, s, first, tx, ty, c) },
-        _ => setup_chunk,
+        _ => setup_chunk::<false>,
     }
 }
 

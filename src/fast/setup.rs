@@ -460,76 +460,42 @@ pub const BATCH: usize = 8;
 #[inline(always)]
 // Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
 #[allow(clippy::needless_range_loop)]
-pub fn setup_batch(view: &View, sources: &[SourceTri], first: usize, tris: &mut Vec<RasterTri>) {
+pub fn setup_batch<const AVX: bool>(
+    view: &View,
+    sources: &[SourceTri],
+    first: usize,
+    tris: &mut Vec<RasterTri>,
+) {
     const L: usize = BATCH;
     let n = sources.len().min(L);
     if n == 0 {
         return;
     }
-    // Clip coordinates (`View::clip`), stored lane-wise: x, y, d, w per vertex; outcodes
-    // (`View::outcode`) and the lanes' fate: 0 nothing to draw, 1 lane-wise, 2 the scalar code.
-    let mut c = [[[0.0f32; L]; 4]; 3];
-    let mut fate = [0u8; L];
-    for l in 0..L {
-        let (mut and, mut or) = (0x3fu8, 0u8);
-        for j in 0..3 {
-            let v = view.clip(sources[l.min(n - 1)].p[j]);
-            [c[j][0][l], c[j][1][l], c[j][2][l], c[j][3][l]] = [v.x, v.y, v.d, v.w];
-            let o = view.outcode(&v);
-            and &= o;
-            or |= o;
-        }
-        let drawn = l < n && sources[l].face != [0.0; 3] && and == 0;
-        fate[l] = if !drawn {
-            0
-        } else if or == 0 {
-            1
+    // Used in place (a reference per field): moving the fields out copied them with wide loads
+    // just after their narrower stores, which stalls.
+    let mut fr = {
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: AVX is true only in the AVX2 setup entry point, which runs only after the
+            // CPU was found to have AVX2 (`Isa::detect`).
+            unsafe { front_avx2(view, sources, n) }
         } else {
-            2
-        };
-    }
-    // A small triangle well inside the image in the lanes not computed lane-wise, so that every
-    // lane's arithmetic stays finite and in range.
-    const SPARE: [[f32; 4]; 3] = [
-        [0.0, 0.0, 1.0, 1.0],
-        [0.01, 0.0, 1.0, 1.0],
-        [0.0, 0.01, 1.0, 1.0],
-    ];
-    for j in 0..3 {
-        for q in 0..4 {
-            for l in 0..L {
-                if fate[l] != 1 {
-                    c[j][q][l] = SPARE[j][q];
-                }
-            }
+            front(view, sources, n)
         }
-    }
+        #[cfg(not(target_arch = "x86_64"))]
+        front(view, sources, n)
+    };
+    let Front {
+        fate,
+        iw,
+        rx,
+        ry,
+        vx,
+        vy,
+        dd,
+    } = &mut fr;
     let s = SUBPIXEL as f64;
     let k = view.k as i64;
-    let mut iw = [[0.0f64; L]; 3];
-    let mut rx = [[0.0f64; L]; 3];
-    let mut ry = [[0.0f64; L]; 3];
-    let mut vx = [[0i32; L]; 3];
-    let mut vy = [[0i32; L]; 3];
-    let mut dd = [[0.0f32; L]; 3];
-    for j in 0..3 {
-        for l in 0..L {
-            let (cx, cy) = (c[j][0][l], c[j][1][l]);
-            let w = 1.0 / c[j][3][l] as f64;
-            iw[j][l] = w;
-            rx[j][l] = (cx as f64 * w + 1.0) * 0.5 * view.wv;
-            ry[j][l] = (1.0 - cy as f64 * w) * 0.5 * view.hv;
-            // Inside the guard band |r s| <= 2^29 (plus f32 rounding): `round_i32` in i32
-            // arithmetic. A lane beyond 2^30 (none should be) is set up by the scalar code.
-            let (x, y) = (rx[j][l] * s, ry[j][l] * s);
-            vx[j][l] = round_small(x);
-            vy[j][l] = round_small(y);
-            if !(x.abs() < SMALL && y.abs() < SMALL) && fate[l] == 1 {
-                fate[l] = 2;
-            }
-            dd[j][l] = c[j][2][l];
-        }
-    }
     let mut area = [0i64; L];
     for l in 0..L {
         // Wrapping: exact for the coordinates below 2^30 that a lane-wise lane has (a lane set
@@ -543,12 +509,12 @@ pub fn setup_batch(view: &View, sources: &[SourceTri], first: usize, tris: &mut 
     // Orientation: vertices 1 and 2 swapped where the snapped area is negative.
     for l in 0..L {
         if area[l] < 0 {
-            for a in [&mut iw, &mut rx, &mut ry] {
+            for a in [&mut *iw, &mut *rx, &mut *ry] {
                 let t = a[1][l];
                 a[1][l] = a[2][l];
                 a[2][l] = t;
             }
-            for a in [&mut vx, &mut vy] {
+            for a in [&mut *vx, &mut *vy] {
                 let t = a[1][l];
                 a[1][l] = a[2][l];
                 a[2][l] = t;
@@ -711,6 +677,266 @@ pub fn setup_batch(view: &View, sources: &[SourceTri], first: usize, tris: &mut 
             tris.set_len(tris.len() + 1);
         }
     }
+}
+
+/// The first steps of [`setup_batch`], per lane: each lane's fate (0 nothing to draw, 1 set up
+/// lane-wise, 2 left to the scalar code), and for the vertices of the lane-wise lanes (a spare
+/// triangle in the others) 1 / w, the raster position, the snapped position and the view depth.
+#[derive(Debug, Clone, Copy, Default)]
+struct Front {
+    fate: [u8; BATCH],
+    iw: [[f64; BATCH]; 3],
+    rx: [[f64; BATCH]; 3],
+    ry: [[f64; BATCH]; 3],
+    vx: [[i32; BATCH]; 3],
+    vy: [[i32; BATCH]; 3],
+    dd: [[f32; BATCH]; 3],
+}
+
+/// A small triangle well inside the image for the lanes not computed lane-wise (clip x, y, d,
+/// w of its three vertices), so that every lane's arithmetic stays finite and in range.
+const SPARE: [[f32; 4]; 3] = [
+    [0.0, 0.0, 1.0, 1.0],
+    [0.01, 0.0, 1.0, 1.0],
+    [0.0, 0.01, 1.0, 1.0],
+];
+
+/// [`Front`] of up to [`BATCH`] source triangles (`n` of them in `sources`).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
+    const L: usize = BATCH;
+    let mut f = Front::default();
+    let Front {
+        fate,
+        iw,
+        rx,
+        ry,
+        vx,
+        vy,
+        dd,
+    } = &mut f;
+    // Clip coordinates (`View::clip`), stored lane-wise: x, y, d, w per vertex; outcodes
+    // (`View::outcode`) and the lanes' fate: 0 nothing to draw, 1 lane-wise, 2 the scalar code.
+    let mut c = [[[0.0f32; L]; 4]; 3];
+    for l in 0..L {
+        let (mut and, mut or) = (0x3fu8, 0u8);
+        for j in 0..3 {
+            let v = view.clip(sources[l.min(n - 1)].p[j]);
+            [c[j][0][l], c[j][1][l], c[j][2][l], c[j][3][l]] = [v.x, v.y, v.d, v.w];
+            let o = view.outcode(&v);
+            and &= o;
+            or |= o;
+        }
+        let drawn = l < n && sources[l].face != [0.0; 3] && and == 0;
+        fate[l] = if !drawn {
+            0
+        } else if or == 0 {
+            1
+        } else {
+            2
+        };
+    }
+    for j in 0..3 {
+        for q in 0..4 {
+            for l in 0..L {
+                if fate[l] != 1 {
+                    c[j][q][l] = SPARE[j][q];
+                }
+            }
+        }
+    }
+    let s = SUBPIXEL as f64;
+    for j in 0..3 {
+        for l in 0..L {
+            let (cx, cy) = (c[j][0][l], c[j][1][l]);
+            let w = 1.0 / c[j][3][l] as f64;
+            iw[j][l] = w;
+            rx[j][l] = (cx as f64 * w + 1.0) * 0.5 * view.wv;
+            ry[j][l] = (1.0 - cy as f64 * w) * 0.5 * view.hv;
+            // Inside the guard band |r s| <= 2^29 (plus f32 rounding): `round_i32` in i32
+            // arithmetic. A lane beyond 2^30 (none should be) is set up by the scalar code.
+            let (x, y) = (rx[j][l] * s, ry[j][l] * s);
+            vx[j][l] = round_small(x);
+            vy[j][l] = round_small(y);
+            if !(x.abs() < SMALL && y.abs() < SMALL) && fate[l] == 1 {
+                fate[l] = 2;
+            }
+            dd[j][l] = c[j][2][l];
+        }
+    }
+    f
+}
+
+/// [`front`] with AVX2 instructions: the same IEEE operations in the same order (no fused
+/// multiply-adds), so the same bits (the unit test compares the two). Written out because LLVM
+/// compiled the lane-wise form of these steps largely scalar: the clip coordinates and outcodes one
+/// vertex at a time, the saturating float-to-int casts of the snapping one lane at a time.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
+    use std::arch::x86_64::*;
+    const L: usize = BATCH;
+    let mut f = Front::default();
+    let m = &view.rot;
+    macro_rules! sp {
+        ($v:expr) => {
+            _mm256_set1_ps($v)
+        };
+    }
+    // Lane bits: per plane, all three vertices outside it; any vertex outside any plane.
+    let mut all = [0xffu32; 6];
+    let mut or = 0u32;
+    let mut c = [[_mm256_setzero_ps(); 4]; 3];
+    for j in 0..3 {
+        // (Macros, not closures: a closure does not inherit `target_feature`, and was called.)
+        let mut p = [[0.0f32; L]; 3];
+        for l in 0..L {
+            let v = sources[l.min(n - 1)].p[j];
+            for k in 0..3 {
+                p[k][l] = v[k];
+            }
+        }
+        // SAFETY: reads the L lanes of each row of `p`.
+        let (p0, p1, p2) = unsafe {
+            (
+                _mm256_loadu_ps(p[0].as_ptr()),
+                _mm256_loadu_ps(p[1].as_ptr()),
+                _mm256_loadu_ps(p[2].as_ptr()),
+            )
+        };
+        macro_rules! row {
+            ($r:expr) => {
+                _mm256_add_ps(
+                    _mm256_add_ps(_mm256_mul_ps(sp!($r[0]), p0), _mm256_mul_ps(sp!($r[1]), p1)),
+                    _mm256_mul_ps(sp!($r[2]), p2),
+                )
+            };
+        }
+        let (vx, vy, vz) = (row!(m[0]), row!(m[1]), row!(m[2]));
+        let d = _mm256_xor_ps(vz, sp!(-0.0));
+        let x = _mm256_mul_ps(sp!(view.sx), vx);
+        let y = _mm256_mul_ps(sp!(view.sy), vy);
+        let w = if view.perspective { d } else { sp!(1.0) };
+        let gxw = _mm256_mul_ps(sp!(view.gx), w);
+        let gyw = _mm256_mul_ps(sp!(view.gy), w);
+        let planes = [
+            _mm256_sub_ps(d, sp!(view.near)),
+            _mm256_sub_ps(sp!(view.far), d),
+            _mm256_add_ps(x, gxw),
+            _mm256_sub_ps(gxw, x),
+            _mm256_add_ps(y, gyw),
+            _mm256_sub_ps(gyw, y),
+        ];
+        for (i, &pl) in planes.iter().enumerate() {
+            // Outside unless >= 0 (NaN is outside), as `View::outcode`.
+            let outside = _mm256_cmp_ps::<_CMP_NGE_UQ>(pl, _mm256_setzero_ps());
+            let out = _mm256_movemask_ps(outside) as u32;
+            all[i] &= out;
+            or |= out;
+        }
+        c[j] = [x, y, d, w];
+    }
+    let and = all.iter().fold(0, |a, &b| a | b);
+    for l in 0..L {
+        let drawn = l < n && sources[l].face != [0.0; 3] && and & (1 << l) == 0;
+        f.fate[l] = if !drawn {
+            0
+        } else if or & (1 << l) == 0 {
+            1
+        } else {
+            2
+        };
+    }
+    let mut lanewise = [0i32; L];
+    for l in 0..L {
+        lanewise[l] = -((f.fate[l] == 1) as i32);
+    }
+    // SAFETY: reads the L lanes of `lanewise`.
+    let keep =
+        _mm256_castsi256_ps(unsafe { _mm256_loadu_si256(lanewise.as_ptr() as *const __m256i) });
+    let s = _mm256_set1_pd(SUBPIXEL as f64);
+    let small = _mm256_set1_pd(SMALL);
+    macro_rules! abs {
+        ($v:expr) => {
+            _mm256_andnot_pd(_mm256_set1_pd(-0.0), $v)
+        };
+    }
+    let mut big = 0u32;
+    for j in 0..3 {
+        macro_rules! q {
+            ($k:expr) => {
+                _mm256_blendv_ps(sp!(SPARE[j][$k]), c[j][$k], keep)
+            };
+        }
+        let (cx, cy, cd, cw) = (q!(0), q!(1), q!(2), q!(3));
+        // SAFETY: the stores write the BATCH lanes of the arrays they name.
+        unsafe { _mm256_storeu_ps(f.dd[j].as_mut_ptr(), cd) };
+        for h in 0..2 {
+            macro_rules! half {
+                ($v:expr) => {
+                    if h == 0 {
+                        _mm256_cvtps_pd(_mm256_castps256_ps128($v))
+                    } else {
+                        _mm256_cvtps_pd(_mm256_extractf128_ps::<1>($v))
+                    }
+                };
+            }
+            let w = _mm256_div_pd(_mm256_set1_pd(1.0), half!(cw));
+            let rx = _mm256_mul_pd(
+                _mm256_mul_pd(
+                    _mm256_add_pd(_mm256_mul_pd(half!(cx), w), _mm256_set1_pd(1.0)),
+                    _mm256_set1_pd(0.5),
+                ),
+                _mm256_set1_pd(view.wv),
+            );
+            let ry = _mm256_mul_pd(
+                _mm256_mul_pd(
+                    _mm256_sub_pd(_mm256_set1_pd(1.0), _mm256_mul_pd(half!(cy), w)),
+                    _mm256_set1_pd(0.5),
+                ),
+                _mm256_set1_pd(view.hv),
+            );
+            let (x, y) = (_mm256_mul_pd(rx, s), _mm256_mul_pd(ry, s));
+            let inside = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_LT_OQ>(abs!(x), small),
+                _mm256_cmp_pd::<_CMP_LT_OQ>(abs!(y), small),
+            );
+            big |= ((!_mm256_movemask_pd(inside) as u32) & 0xf) << (4 * h);
+            let at = 4 * h;
+            // SAFETY: as above, four lanes from `at`.
+            unsafe {
+                _mm256_storeu_pd(f.iw[j].as_mut_ptr().add(at), w);
+                _mm256_storeu_pd(f.rx[j].as_mut_ptr().add(at), rx);
+                _mm256_storeu_pd(f.ry[j].as_mut_ptr().add(at), ry);
+                _mm_storeu_si128(f.vx[j].as_mut_ptr().add(at) as *mut __m128i, round4(x));
+                _mm_storeu_si128(f.vy[j].as_mut_ptr().add(at) as *mut __m128i, round4(y));
+            }
+        }
+    }
+    for l in 0..L {
+        if big & (1 << l) != 0 && f.fate[l] == 1 {
+            f.fate[l] = 2;
+        }
+    }
+    f
+}
+
+/// [`round_small`] of four lanes (AVX2): the same truncation, fraction and adjustment, in f64
+/// (exact: the values are integers below 2^31 in magnitude), for |x| < [`SMALL`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn round4(x: std::arch::x86_64::__m256d) -> std::arch::x86_64::__m128i {
+    use std::arch::x86_64::*;
+    let t = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(x));
+    let frac = _mm256_sub_pd(x, t);
+    let one = _mm256_set1_pd(1.0);
+    let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GE_OQ>(frac, _mm256_set1_pd(0.5)), one);
+    let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(frac, _mm256_set1_pd(-0.5)), one);
+    _mm256_cvttpd_epi32(_mm256_sub_pd(_mm256_add_pd(t, up), down))
 }
 
 /// Magnitude below which [`round_small`] is `round_i32`.
@@ -881,14 +1107,31 @@ mod batch_tests {
                         // An empty batch sets up nothing.
                         let mut none = 0;
                         let mut none_tris = Vec::new();
-                        setup_batch(&view, &[], first, &mut none_tris);
+                        setup_batch::<false>(&view, &[], first, &mut none_tris);
                         none += none_tris.len();
                         assert_eq!(none, 0);
                     }
                     let mut batch = Vec::new();
                     let mut tris = Vec::new();
-                    setup_batch(&view, &srcs, first, &mut tris);
+                    setup_batch::<false>(&view, &srcs, first, &mut tris);
                     batch.extend(tris.iter().map(key));
+                    #[cfg(target_arch = "x86_64")]
+                    if crate::fast::Isa::detect() == crate::fast::Isa::Avx2 {
+                        // The AVX2 build's batch (`setup_batch::<true>`), through a function
+                        // compiled for AVX2 as the renderer's entry point is.
+                        #[target_feature(enable = "avx2,fma")]
+                        fn avx2(v: &View, s: &[SourceTri], first: usize, t: &mut Vec<RasterTri>) {
+                            setup_batch::<true>(v, s, first, t)
+                        }
+                        let mut t2 = Vec::new();
+                        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+                        unsafe { avx2(&view, &srcs, first, &mut t2) };
+                        assert_eq!(
+                            t2.iter().map(key).collect::<Vec<_>>(),
+                            tris.iter().map(key).collect::<Vec<_>>(),
+                            "AVX2 batch differs"
+                        );
+                    }
                     let mut scalar = Vec::new();
                     for (i, s) in srcs.iter().enumerate() {
                         if s.face == [0.0; 3] {
