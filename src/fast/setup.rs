@@ -957,6 +957,62 @@ fn round_small(x: f64) -> i32 {
 mod round_tests {
     use super::round_i32;
 
+    /// The AVX2 snapping (`round4`) gives `round_small`'s (and so `round_i32`'s) results on
+    /// every value below `SMALL` in magnitude: halves, their neighbours, zeros, and a spread.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn round4_matches_round_small() {
+        use super::{SMALL, round_small, round4};
+        use std::arch::x86_64::*;
+        if crate::fast::Isa::detect() != crate::fast::Isa::Avx2 {
+            eprintln!("no AVX2 on this CPU: round4 is never used");
+            return;
+        }
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+        ];
+        let mut v = 0x243f6a8885a308d3u64;
+        for _ in 0..20000 {
+            v ^= v << 13;
+            v ^= v >> 7;
+            v ^= v << 17;
+            let x = ((v >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * (SMALL - 1.0);
+            let h = x.trunc() + 0.5f64.copysign(x);
+            xs.extend([
+                x,
+                h,
+                f64::from_bits(h.to_bits() + 1),
+                f64::from_bits(h.to_bits() - 1),
+            ]);
+        }
+        #[target_feature(enable = "avx2")]
+        fn four(x: &[f64]) -> [i32; 4] {
+            // SAFETY: reads four f64 of `x` and writes the four i32 of `r`.
+            let mut r = [0i32; 4];
+            unsafe {
+                let v = _mm256_loadu_pd(x.as_ptr());
+                _mm_storeu_si128(r.as_mut_ptr() as *mut __m128i, round4(v));
+            }
+            r
+        }
+        for c in xs.chunks_exact(4) {
+            // SAFETY: the CPU has AVX2 (checked above).
+            let got = unsafe { four(c) };
+            for (x, g) in c.iter().zip(got) {
+                assert_eq!(g, round_small(*x), "round4({x:e})");
+                assert_eq!(g, round_i32(*x), "round4({x:e}) against round_i32");
+            }
+        }
+    }
+
     /// Same results as `f64::round` then the saturating cast, on halves, near-halves, the i32
     /// limits, huge values, infinities and NaN.
     #[test]
