@@ -777,6 +777,7 @@ fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[allow(clippy::needless_range_loop)]
 unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
     use std::arch::x86_64::*;
     const L: usize = BATCH;
