@@ -164,6 +164,9 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
 ) -> f64 {
     let eye = scene.camera.eye;
     let mut far = 0.0f64;
+    // Whether any triangle here is shaded at its vertices (flat or Gouraud): only then does the
+    // second pass below run.
+    let mut vertex_shaded = false;
     for (o, t) in out.iter_mut().zip(&scene.triangles[first..]) {
         // Face normal from world positions in f64 (differences are translation-exact enough:
         // |P| 1e5 gives 1e-11 absolute), narrowed once.
@@ -175,28 +178,35 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
         let p = d.map(f3);
         // Raw vertex normals (zero where none could be had): Phong interpolates them as they are.
         let n = t.n.map(f3);
+        let shading = if has_override {
+            override_mode
+        } else {
+            t.shading
+        };
+        vertex_shaded |= shading != Shading::Phong;
         *o = SourceTri {
             p,
             n,
             face,
             colour: [[0.0; 3]; 3],
             material: t.material as u32,
-            shading: if has_override {
-                override_mode
-            } else {
-                t.shading
-            },
+            shading,
         };
+    }
+    if !vertex_shaded {
+        return far;
     }
     // Shading requests: (slot in `out`, colour slot, position, normal), batched by material.
     let provoking = scene.render.flat_color == FlatColor::ProvokingVertex;
     let mut batch: Batch = Vec::with_capacity(LANES);
     let mut batch_mat = u32::MAX;
     for slot in 0..out.len() {
-        let s = out[slot];
-        if s.face == [0.0; 3] || s.shading == Shading::Phong {
+        // Tested in place before the 128-byte copy: copying every triangle just written, with
+        // wide loads right after its narrower stores, stalled (store-to-load forwarding).
+        if out[slot].shading == Shading::Phong || out[slot].face == [0.0; 3] {
             continue;
         }
+        let s = out[slot];
         let requests: [(usize, [f32; 3], [f32; 3]); 3];
         let count = match s.shading {
             Shading::Flat if provoking => {
