@@ -871,7 +871,7 @@ fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared
     let mut lane = [F8::ZERO; 3];
     for i in 0..3 {
         [pc[i], pa[i], pb[i]] = plane_at(f, t, i, org, s);
-        lane[i] = F8::ramp(0.0, pa[i] as f32);
+        lane[i] = run_offsets(pa[i], pb[i]);
     }
     let at = |vals: &[[f32; 3]; 3], j: usize| -> [f32; 3] {
         let b = t.bary[j];
@@ -904,7 +904,35 @@ fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared
     }
 }
 
-/// Shading phase: every run of eight pixels of a row, once.
+/// Width and height of a shading run: eight pixels in four columns by two rows, shaded with one
+/// merge per triangle that won some of its samples. For the small triangles of a dense mesh a
+/// 4 x 2 run meets fewer triangles than a row of eight (153k against 202k (triangle, run) pairs on
+/// the 81,920-triangle sphere of the peer benchmark at 1024 x 1024) in about as many runs.
+const RUN_W: usize = 4;
+const RUN_H: usize = 2;
+const _: () = assert!(RUN_W * RUN_H == LANES && TILE % RUN_W == 0 && TILE % RUN_H == 0);
+
+/// A plane's offsets over the lanes of a run: lane l is at (l % RUN_W, l / RUN_W) from the run's
+/// first pixel; `a x + b y` in f64, rounded to f32 once.
+#[inline(always)]
+fn run_offsets(a: f64, b: f64) -> F8 {
+    let mut r = [0.0; LANES];
+    for (l, v) in r.iter_mut().enumerate() {
+        *v = (a * (l % RUN_W) as f64 + b * (l / RUN_W) as f64) as f32;
+    }
+    F8(r)
+}
+
+/// The ids of the run whose first pixel is at `base` (lane l: row l / RUN_W, column l % RUN_W).
+#[inline(always)]
+fn load_run(v: &[u32], base: usize) -> U8 {
+    const _: () = assert!(RUN_W == 4 && RUN_H == 2);
+    let a = &v[base..base + 4];
+    let b = &v[base + TILE..base + TILE + 4];
+    U8([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
+}
+
+/// Shading phase: every run of 4 x 2 pixels ([`RUN_W`], [`RUN_H`]), once.
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool>(
     f: &Frame,
@@ -913,10 +941,12 @@ fn shading<const S: u8, const R: bool, const A: bool>(
     s: [usize; 2],
     buf: &mut TileBuf,
 ) {
-    for y in 0..size[1] {
-        for bx in (0..size[0]).step_by(LANES) {
+    for y in (0..size[1]).step_by(RUN_H) {
+        for bx in (0..size[0]).step_by(RUN_W) {
             let base = y * TILE + bx;
-            let ids = load_u(&buf.id, base);
+            // Rows past the tile's height and columns past its width hold NONE (the buffers
+            // are TILE x TILE and visibility writes only inside the tile).
+            let ids = load_run(&buf.id, base);
             let left = ids.ne(NONE);
             if !left.any() {
                 continue;
@@ -1000,8 +1030,18 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                     colour[ch] = F8::select(phong, c[ch], colour[ch]);
                 }
             }
+            // Through a whole-run buffer, one 8-lane store per channel (`write_row`): with the
+            // colours stored half a run at a time, LLVM compiled the run's whole shading four
+            // lanes wide.
+            let mut run = [[0.0f32; LANES]; 3];
             for (ch, c) in colour.iter().enumerate() {
-                buf.col[ch][base..base + LANES].copy_from_slice(&c.0);
+                write_row(&mut run[ch], c.0);
+            }
+            for (ch, c) in run.iter().enumerate() {
+                for r in 0..RUN_H {
+                    let at = base + r * TILE;
+                    buf.col[ch][at..at + RUN_W].copy_from_slice(&c[r * RUN_W..(r + 1) * RUN_W]);
+                }
             }
         }
     }
