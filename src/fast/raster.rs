@@ -9,11 +9,11 @@
 //! back-facing ones, each tested first against the farthest depth held in the 8 x 8 blocks it
 //! touches and skipped when it is farther everywhere ([`hidden`]); a back face that does run
 //! takes an equal depth from a triangle drawn after it, so the winner of every sample is the one
-//! draw order gives (nearest key, then smallest draw index). Nothing is shaded yet. *Shading*: each run of eight
-//! pixels of a row is shaded once, for whichever triangles won its samples: the lanes of each
-//! triangle get that triangle's interpolated attributes, then one kernel call shades all eight.
-//! This is the early depth test taken to its end: no sample is shaded twice, and small triangles
-//! (a 13-pixel triangle covers ~2.5 lanes of a row) do not waste the lanes of the kernel. The
+//! draw order gives (nearest key, then smallest draw index). Nothing is shaded yet. *Shading*:
+//! each run of 4 x 2 pixels is shaded once, for whichever triangles won its samples: the lanes of
+//! each triangle get that triangle's interpolated attributes, then one kernel call shades all
+//! eight. This is the early depth test taken to its end: no sample is shaded twice, and small
+//! triangles (a 13-pixel triangle covers a few lanes of a run) do not waste the kernel's lanes. The
 //! image is the same as drawing and shading in order, because the colour of a sample depends
 //! only on the triangle that wins it.
 //!
