@@ -910,7 +910,8 @@ fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared
 /// the 81,920-triangle sphere of the peer benchmark at 1024 x 1024) in about as many runs.
 const RUN_W: usize = 4;
 const RUN_H: usize = 2;
-const _: () = assert!(RUN_W * RUN_H == LANES && TILE % RUN_W == 0 && TILE % RUN_H == 0);
+const _: () =
+    assert!(RUN_W * RUN_H == LANES && TILE.is_multiple_of(RUN_W) && TILE.is_multiple_of(RUN_H));
 
 /// A plane's offsets over the lanes of a run: lane l is at (l % RUN_W, l / RUN_W) from the run's
 /// first pixel; `a x + b y` in f64, rounded to f32 once.
