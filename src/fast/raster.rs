@@ -582,6 +582,28 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
     let depth_row =
         |bx: usize, y: usize| F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
     let (ly0, ly1) = (ly0 as usize, ly1 as usize);
+    // The rows `ys` of the 8-sample window at tile-local column `bx` by `rows_avx2`, from the
+    // 32-bit edge values `row` at the window's first sample of row `ys[0]` (the callers have
+    // checked that the window's values fit).
+    #[cfg(target_arch = "x86_64")]
+    let avx_rows = |buf: &mut TileBuf, bx: usize, ys: [usize; 2], row: [i32; 3]| {
+        let rows = Rows8 {
+            bx,
+            ys,
+            valid: size[0].saturating_sub(bx).min(LANES),
+            row,
+            step: [0, 1, 2].map(|e| edges[e].step_y as i32),
+            step_x: [0, 1, 2].map(|e| edges[e].step_x as i32),
+            id,
+            key: [kc, ka, kb],
+            key_lane: klane.0,
+            depth_test: f.depth_test,
+        };
+        debug_assert!(AVX);
+        // SAFETY: called only when AVX is true, i.e. in the AVX2 entry point, which runs only
+        // after the CPU was found to have AVX2 (`Isa::detect`).
+        unsafe { rows_avx2::<ORDERED>(&rows, buf) };
+    };
 
     // Small triangles (most of a dense mesh: 81,920 triangles at 1024 x 1024 average ~10 px):
     // when the bounding box is at most eight pixels wide, one 8-lane window per row covers it,
@@ -617,21 +639,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
             }
             #[cfg(target_arch = "x86_64")]
             if AVX && !f.count {
-                let rows = Rows8 {
-                    bx,
-                    ys: [ly0, ly1],
-                    valid: size[0].saturating_sub(bx).min(LANES),
-                    row: r32,
-                    step,
-                    step_x: [0, 1, 2].map(|e| edges[e].step_x as i32),
-                    id,
-                    key: [kc, ka, kb],
-                    key_lane: klane.0,
-                    depth_test: f.depth_test,
-                };
-                // SAFETY: AVX is true only in the AVX2 entry point, which runs only after the CPU
-                // was found to have AVX2 (`Isa::detect`).
-                unsafe { rows_avx2::<ORDERED>(&rows, buf) };
+                avx_rows(buf, bx, [ly0, ly1], r32);
                 return;
             }
             for y in ly0..=ly1 {
@@ -695,20 +703,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                         < 1 << 30
                 });
                 if fits {
-                    let rows = Rows8 {
-                        bx,
-                        ys: [by + r0, by + r1],
-                        valid: size[0].saturating_sub(bx).min(LANES),
-                        row: row.map(|v| v as i32),
-                        step: [0, 1, 2].map(|e| edges[e].step_y as i32),
-                        step_x: [0, 1, 2].map(|e| edges[e].step_x as i32),
-                        id,
-                        key: [kc, ka, kb],
-                        key_lane: klane.0,
-                        depth_test: f.depth_test,
-                    };
-                    // SAFETY: AVX is true only in the AVX2 entry point (see above).
-                    unsafe { rows_avx2::<ORDERED>(&rows, buf) };
+                    avx_rows(buf, bx, [by + r0, by + r1], row.map(|v| v as i32));
                     bx += BLOCK;
                     continue;
                 }
