@@ -456,7 +456,9 @@ pub const BATCH: usize = 8;
 /// compiles to vector instructions (four f64 or eight f32 lanes with AVX2), where one triangle
 /// at a time is a chain of scalar operations. A triangle that needs clipping, or whose
 /// lane-wise planes come out degenerate (the rare cases where the scalar code changes course),
-/// is set up by [`setup_polygon`] in its place in the batch.
+/// is set up by [`setup_polygon`] in its place in the batch. The raster triangles are appended
+/// to `tris`. `AVX`: called from a function compiled for AVX2 (on a CPU that has it), which then
+/// takes the first steps with [`front_avx2`] instead of [`front`] (the same bits).
 #[inline(always)]
 // Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
 #[allow(clippy::needless_range_loop)]
