@@ -458,7 +458,7 @@ pub const BATCH: usize = 8;
 /// lane-wise planes come out degenerate (the rare cases where the scalar code changes course),
 /// is set up by [`setup_polygon`] in its place in the batch. The raster triangles are appended
 /// to `tris`. `AVX`: called from a function compiled for AVX2 (on a CPU that has it), which then
-/// takes the first steps with [`front_avx2`] instead of [`front`] (the same bits).
+/// takes the first steps with `front_avx2` instead of `front` (the same bits).
 #[inline(always)]
 // Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
 #[allow(clippy::needless_range_loop)]
