@@ -209,7 +209,7 @@ struct Prepared {
 /// Returns the index in `out` of the first (row-major) pixel holding a non-finite value, if any.
 /// `AVX`: compiled into the AVX2 entry point, which runs only on a CPU that has AVX2
 /// ([`super::Isa::Avx2`]); the hottest loop then uses AVX2 instructions directly
-/// ([`rows_avx2`]).
+/// (`rows_avx2`).
 #[inline(always)]
 pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
     f: &Frame,
