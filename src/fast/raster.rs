@@ -629,6 +629,11 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                 < 1 << 30
         });
         if fits {
+            #[cfg(target_arch = "x86_64")]
+            if AVX && !f.count {
+                avx_rows(buf, bx, [ly0, ly1], row.map(|v| v as i32));
+                return;
+            }
             let mut r32 = [0i32; 3];
             let mut step = [0i32; 3];
             let mut lanes = [J8::splat(0); 3];
@@ -636,11 +641,6 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                 r32[e] = row[e] as i32;
                 step[e] = edges[e].step_y as i32;
                 lanes[e] = J8::ramp(0, edges[e].step_x as i32);
-            }
-            #[cfg(target_arch = "x86_64")]
-            if AVX && !f.count {
-                avx_rows(buf, bx, [ly0, ly1], r32);
-                return;
             }
             for y in ly0..=ly1 {
                 let mut cov = valid_x;
@@ -731,7 +731,8 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
     }
 }
 
-/// What [`rows_avx2`] needs of a narrow triangle: the 32-bit edge values at the window's
+/// What [`rows_avx2`] needs of a triangle's 8-sample window over some rows (a narrow triangle's
+/// rows, or those of one 8 x 8 block of a wider one): the 32-bit edge values at the window's
 /// first sample of row `ys[0]`, their steps per row and per lane, and the depth key plane.
 #[cfg(target_arch = "x86_64")]
 struct Rows8 {
@@ -750,9 +751,10 @@ struct Rows8 {
     depth_test: bool,
 }
 
-/// The narrow path of [`visibility`] with 32-bit edge values (its commonest case), written with
-/// AVX2 instructions: the same integers, compares and f32 operations as the portable code
-/// (`J8` coverage, then [`samples`]), so the same bits. Written out because LLVM compiled the
+/// The rows of [`visibility`] with 32-bit edge values (a narrow triangle's window, its commonest
+/// case, or one 8 x 8 block of a wider triangle), written with AVX2 instructions: the same
+/// integers, compares and f32 operations as the portable code (`J8` or `I8` coverage, then
+/// [`samples`]), so the same bits. Written out because LLVM compiled the
 /// portable form of this loop half scalar (lane masks assembled with `cmov` and `pinsrw`, the
 /// 8-lane rows loaded and stored in pieces), about three times the instructions.
 ///

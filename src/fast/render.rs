@@ -201,8 +201,9 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
     let mut batch: Batch = Vec::with_capacity(LANES);
     let mut batch_mat = u32::MAX;
     for slot in 0..out.len() {
-        // Tested in place before the 128-byte copy: copying every triangle just written, with
-        // wide loads right after its narrower stores, stalled (store-to-load forwarding).
+        // Tested in place before the 128-byte copy: the copy of every triangle, just after its
+        // stores above, was ~8% of this function in `perf annotate` (read as a store-forwarding
+        // stall: wide loads after narrower stores).
         if out[slot].shading == Shading::Phong || out[slot].face == [0.0; 3] {
             continue;
         }

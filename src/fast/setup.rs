@@ -338,6 +338,34 @@ fn lambda_planes(r: [[f64; 2]; 3], o: [f64; 2]) -> Option<[[f64; 3]; 3]> {
     Some(out)
 }
 
+/// The screen-linear planes of [`RasterTri::planes`] from the barycentric planes `lam`
+/// ([`lambda_planes`]): Q = sum lambda_i q_i, U_1 = lambda_1 q_1, U_2 = lambda_2 q_2 (`q` = 1 / w
+/// per vertex in perspective, 1 orthographic), and the depth key: Q itself in perspective, the
+/// key per vertex `key` (minus the view depth) interpolated orthographically. f64 sums narrowed
+/// once to f32.
+#[inline(always)]
+fn interpolation_planes(
+    lam: &[[f64; 3]; 3],
+    q: [f64; 3],
+    key: [f64; 3],
+    perspective: bool,
+) -> [[f32; 3]; 4] {
+    let comb = |w: [f64; 3]| -> [f32; 3] {
+        let mut p = [0.0; 3];
+        for (k, v) in p.iter_mut().enumerate() {
+            *v = (lam[0][k] * w[0] + lam[1][k] * w[1] + lam[2][k] * w[2]) as f32;
+        }
+        p
+    };
+    let q_plane = comb(q);
+    [
+        q_plane,
+        comb([0.0, q[1], 0.0]),
+        comb([0.0, 0.0, q[2]]),
+        if perspective { q_plane } else { comb(key) },
+    ]
+}
+
 #[inline(always)]
 fn triangle(
     view: &View,
@@ -416,21 +444,7 @@ fn triangle(
     } else {
         t.map(|v| -(v.c.d as f64))
     };
-    let comb = |w: [f64; 3]| -> [f32; 3] {
-        let mut p = [0.0; 3];
-        for (k, v) in p.iter_mut().enumerate() {
-            *v = (lam[0][k] * w[0] + lam[1][k] * w[1] + lam[2][k] * w[2]) as f32;
-        }
-        p
-    };
-    let q_plane = comb(q);
-    let planes = [
-        q_plane,
-        comb([0.0, q[1], 0.0]),
-        comb([0.0, 0.0, q[2]]),
-        // In perspective the depth key is Q itself.
-        if view.perspective { q_plane } else { comb(key) },
-    ];
+    let planes = interpolation_planes(&lam, q, key, view.perspective);
     if planes.iter().flatten().any(|x| !x.is_finite()) {
         return;
     }
@@ -604,24 +618,9 @@ pub fn setup_batch<const AVX: bool>(
         } else {
             [1.0; 3]
         };
-        let comb = |w: [f64; 3]| -> [f32; 3] {
-            let mut p = [0.0; 3];
-            for (c, v) in p.iter_mut().enumerate() {
-                *v = (lam[0][c][l] * w[0] + lam[1][c][l] * w[1] + lam[2][c][l] * w[2]) as f32;
-            }
-            p
-        };
-        let q_plane = comb(q);
-        let lp = [
-            q_plane,
-            comb([0.0, q[1], 0.0]),
-            comb([0.0, 0.0, q[2]]),
-            if view.perspective {
-                q_plane
-            } else {
-                comb([dd[0][l], dd[1][l], dd[2][l]].map(|d| -(d as f64)))
-            },
-        ];
+        let lam_l = [0, 1, 2].map(|i| [lam[i][0][l], lam[i][1][l], lam[i][2][l]]);
+        let key = [dd[0][l], dd[1][l], dd[2][l]].map(|d| -(d as f64));
+        let lp = interpolation_planes(&lam_l, q, key, view.perspective);
         for k in 0..4 {
             for c in 0..3 {
                 planes[k][c][l] = lp[k][c];
@@ -771,7 +770,9 @@ fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
 }
 
 /// [`front`] with AVX2 instructions: the same IEEE operations in the same order (no fused
-/// multiply-adds), so the same bits (the unit test compares the two). Written out because LLVM
+/// multiply-adds), so the same bits (the unit test compares the two). It restates, lane-wise,
+/// `View::clip`, `View::planes`, `View::outcode` and `round_small` (through [`round4`]): a
+/// change to those must be made here too, and the unit tests fail until it is. Written out because LLVM
 /// compiled the lane-wise form of these steps largely scalar: the clip coordinates and outcodes one
 /// vertex at a time, the saturating float-to-int casts of the snapping one lane at a time.
 ///
