@@ -961,6 +961,28 @@ fn round_small(x: f64) -> i32 {
 mod round_tests {
     use super::round_i32;
 
+    /// 20,000 deterministic values `at(u)` (u uniform in [0, 1), from xorshift64 seeded with
+    /// `seed`), each followed by the half nearest it away from zero and that half's two
+    /// neighbours.
+    fn spread(seed: u64, at: impl Fn(f64) -> f64) -> Vec<f64> {
+        let mut v = seed;
+        let mut xs = Vec::new();
+        for _ in 0..20000 {
+            v ^= v << 13;
+            v ^= v >> 7;
+            v ^= v << 17;
+            let x = at((v >> 11) as f64 / (1u64 << 53) as f64);
+            let h = x.trunc() + 0.5f64.copysign(x);
+            xs.extend([
+                x,
+                h,
+                f64::from_bits(h.to_bits() + 1),
+                f64::from_bits(h.to_bits() - 1),
+            ]);
+        }
+        xs
+    }
+
     /// The AVX2 snapping (`round4`) gives `round_small`'s (and so `round_i32`'s) results on
     /// every value below `SMALL` in magnitude: halves, their neighbours, zeros, and a spread.
     #[cfg(target_arch = "x86_64")]
@@ -983,20 +1005,9 @@ mod round_tests {
             -2.5,
             0.49999999999999994,
         ];
-        let mut v = 0x243f6a8885a308d3u64;
-        for _ in 0..20000 {
-            v ^= v << 13;
-            v ^= v >> 7;
-            v ^= v << 17;
-            let x = ((v >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * (SMALL - 1.0);
-            let h = x.trunc() + 0.5f64.copysign(x);
-            xs.extend([
-                x,
-                h,
-                f64::from_bits(h.to_bits() + 1),
-                f64::from_bits(h.to_bits() - 1),
-            ]);
-        }
+        xs.extend(spread(0x243f6a8885a308d3, |u| {
+            (u * 2.0 - 1.0) * (SMALL - 1.0)
+        }));
         #[target_feature(enable = "avx2")]
         fn four(x: &[f64]) -> [i32; 4] {
             // SAFETY: reads four f64 of `x` and writes the four i32 of `r`.
@@ -1050,20 +1061,7 @@ mod round_tests {
             f64::MIN,
         ];
         // A deterministic spread of ordinary values and their neighbours.
-        let mut v = 0x9e3779b97f4a7c15u64;
-        for _ in 0..20000 {
-            v ^= v << 13;
-            v ^= v >> 7;
-            v ^= v << 17;
-            let x = (v >> 11) as f64 / (1u64 << 53) as f64 * 2e6 - 1e6;
-            let h = x.trunc() + 0.5f64.copysign(x);
-            xs.extend([
-                x,
-                h,
-                f64::from_bits(h.to_bits() + 1),
-                f64::from_bits(h.to_bits() - 1),
-            ]);
-        }
+        xs.extend(spread(0x9e3779b97f4a7c15, |u| u * 2e6 - 1e6));
         for x in xs {
             assert_eq!(round_i32(x), x.round() as i32, "x = {x:e}");
         }
