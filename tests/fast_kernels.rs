@@ -321,6 +321,43 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
         panic!("{e}: pixel ({}, {}) overflows earlier", i % w, i / w);
     }
     assert!(e.to_string().contains("--renderer reference"), "{e}");
+    // The same overflow in vertex-shaded colours (flat, Gouraud) is found too: the image write
+    // searches for the pixel only when the shading phase saw a non-finite colour. The pixel is
+    // then the first whose interpolated or face colour overflowed, no later than the reference's
+    // first pixel beyond 2 f32::MAX.
+    let first_huge = truth.pixels.iter().position(|p| p[0] > 2.0 * big);
+    for mode in [Shading::Flat, Shading::Gouraud] {
+        let opts = FastOptions {
+            shading: Some(mode),
+            ..FastOptions::default()
+        };
+        let e = fast::render(&huge, &opts).unwrap_err();
+        let FastError::NonFinite { x, y, .. } = e else {
+            panic!("{mode:?}: expected a non-finite error, got {e}");
+        };
+        let at = y as usize * w + x as usize;
+        assert!(
+            truth.pixels[at][3] > 0.0,
+            "{mode:?}: {e} is a background pixel"
+        );
+        if let Some(i) = first_huge {
+            assert!(
+                at <= i,
+                "{mode:?}: {e}, but pixel {i} overflows in the reference"
+            );
+        }
+    }
+    // A background beyond f32's range (finite in f64, so the scene is valid): the first
+    // background pixel, (0, 0) here, is reported; it is not a shaded colour, so this is the
+    // image write's own check of the background.
+    assert_eq!(truth.pixels[0][3], 0.0, "pixel (0, 0) is background");
+    let mut bright = s.clone();
+    bright.render.background = DVec3::splat(1e39);
+    let e = fast::render(&bright, &FastOptions::default()).unwrap_err();
+    assert!(
+        matches!(e, FastError::NonFinite { x: 0, y: 0, .. }),
+        "expected a non-finite error at (0, 0), got {e}"
+    );
     // Degenerate lights (at a vertex, or kc = kl = kq = 0) are data: finite images.
     let mut odd = sphere(
         "ka = 0.2\nkd = 0.7\nks = 0.5\nn = 0",

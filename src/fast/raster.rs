@@ -153,6 +153,9 @@ pub struct TileBuf {
     prepared_at: Vec<u32>,
     /// Shading data of the triangles used so far in this pass.
     prepared: Vec<Prepared>,
+    /// Set by the shading phase when a colour it computed is not finite (infinite or NaN): only
+    /// then does the image write look for the pixel that holds it.
+    non_finite: bool,
 }
 
 const NONE: u32 = u32::MAX;
@@ -172,6 +175,7 @@ impl TileBuf {
             hiz: [f32::NEG_INFINITY; (TILE / BLOCK) * (TILE / BLOCK)],
             prepared_at: Vec::new(),
             prepared: Vec::new(),
+            non_finite: false,
         }
     }
 }
@@ -314,8 +318,13 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
             let bg = f.background;
             if passes == 1 {
                 // Branches hoisted out of the pixel loop and rows zipped with the tile's
-                // buffers, so the loop is a straight f32 -> f64 widening store.
+                // buffers, so the loop is a straight f32 -> f64 widening store. A pixel holds a
+                // shaded colour, the background or a coverage count: only the first two can be
+                // non-finite, and the shading phase has said whether any of its colours was, so
+                // the pixels are searched only then (a per-pixel test of the f64 values cost
+                // 4% of a frame).
                 let bgp = [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0];
+                let check = buf.non_finite || bg.iter().any(|c| !c.is_finite());
                 for y in 0..th {
                     let at = y * width + x0;
                     let row = &mut out[at..at + tw];
@@ -340,7 +349,12 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                             bgp
                         }
                     };
-                    if let Some(x) = write_row_px(row, px) {
+                    let found = if check {
+                        write_row_px::<true>(row, px)
+                    } else {
+                        write_row_px::<false>(row, px)
+                    };
+                    if let Some(x) = found {
                         bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
                     }
                 }
@@ -372,7 +386,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                         buf.acc[3][i] as f64 * inv,
                     ]
                 };
-                if let Some(x) = write_row_px(&mut out[at..at + tw], px) {
+                if let Some(x) = write_row_px::<true>(&mut out[at..at + tw], px) {
                     bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
                 }
             }
@@ -387,13 +401,17 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
     bad
 }
 
-/// Writes `px(x)` to `dst[x]` for every x and returns the first x whose value is not finite
-/// (checked on the values as they are stored, not read back). On x86-64 with a 16-byte-aligned
+/// Writes `px(x)` to `dst[x]` for every x and, when `CHECK`, returns the first x whose value is
+/// not finite (checked on the values as they are stored, not read back; without `CHECK`, the
+/// caller knows that every value is finite and None is returned). On x86-64 with a 16-byte-aligned
 /// row (what the allocator gives an f64 image), the pixels go out as streaming stores: the
 /// 32 MiB of a 1024 x 1024 image are written without first being read into the cache, and
 /// without evicting the triangles and bins the other tiles still need.
 #[inline(always)]
-fn write_row_px(dst: &mut [[f64; 4]], px: impl Fn(usize) -> [f64; 4]) -> Option<usize> {
+fn write_row_px<const CHECK: bool>(
+    dst: &mut [[f64; 4]],
+    px: impl Fn(usize) -> [f64; 4],
+) -> Option<usize> {
     let mut any = 0u64;
     let n = dst.len();
     #[cfg(target_arch = "x86_64")]
@@ -402,7 +420,9 @@ fn write_row_px(dst: &mut [[f64; 4]], px: impl Fn(usize) -> [f64; 4]) -> Option<
         let p = dst.as_mut_ptr() as *mut f64;
         for x in 0..n {
             let v = px(x);
-            any |= non_finite(v);
+            if CHECK {
+                any |= non_finite(v);
+            }
             // SAFETY: x < dst.len(), so the four f64 at p + 4x are dst[x], borrowed mutably;
             // p + 4x and p + 4x + 2 are 16-byte aligned (p is, and a pixel is 32 bytes).
             unsafe {
@@ -414,7 +434,9 @@ fn write_row_px(dst: &mut [[f64; 4]], px: impl Fn(usize) -> [f64; 4]) -> Option<
     }
     for (x, d) in dst.iter_mut().enumerate() {
         let v = px(x);
-        any |= non_finite(v);
+        if CHECK {
+            any |= non_finite(v);
+        }
         *d = v;
     }
     (any != 0).then(|| first_non_finite(n, px))
@@ -939,6 +961,8 @@ fn shading<const S: u8, const R: bool, const A: bool>(
     s: [usize; 2],
     buf: &mut TileBuf,
 ) {
+    // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
+    let mut non_finite = M8::NONE;
     for y in (0..size[1]).step_by(RUN_H) {
         for bx in (0..size[0]).step_by(RUN_W) {
             let base = y * TILE + bx;
@@ -1033,6 +1057,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
             // lanes wide.
             let mut run = [[0.0f32; LANES]; 3];
             for (ch, c) in colour.iter().enumerate() {
+                non_finite = non_finite | c.non_finite();
                 write_row(&mut run[ch], c.0);
             }
             for (ch, c) in run.iter().enumerate() {
@@ -1043,6 +1068,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
             }
         }
     }
+    buf.non_finite = non_finite.any();
 }
 
 /// Eight u32 lanes (triangle ids).

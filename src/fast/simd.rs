@@ -356,6 +356,16 @@ impl F8 {
         F8(r)
     }
 
+    /// Lane-wise: infinite or NaN (all exponent bits set).
+    #[inline(always)]
+    pub fn non_finite(self) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = mask(self.0[i].to_bits() & 0x7f80_0000 == 0x7f80_0000);
+        }
+        M8(r)
+    }
+
     #[inline(always)]
     pub fn lane(self, i: usize) -> f32 {
         self.0[i]
