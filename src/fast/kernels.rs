@@ -17,7 +17,7 @@
 //! Per-channel model (SPEC section 4), with `kd_ii = Kd Ii` and `ks_ii = Ks Ii` premultiplied:
 //! `I = Ka Ia + sum_i att_i (kd_ii max(0, N.L) + ks_ii spec [N.L > 0])`.
 
-use super::simd::{F8, M8, V8};
+use super::simd::{Fx, Mx, Vx};
 use crate::scene::{Effects, Light, Scene, SpecularModel};
 
 /// A light, camera-relative, f32.
@@ -167,80 +167,80 @@ impl Shader {
 /// unit face normals used where `n` has zero length. Returns linear RGB (for `!RGB` all three
 /// lanes-vectors are the one grey channel).
 #[inline(always)]
-pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool>(
+pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool, const N: usize>(
     sh: &Shader,
     m: &MaterialF,
-    p: V8,
-    n: V8,
-    face: V8,
-) -> [F8; 3] {
+    p: Vx<N>,
+    n: Vx<N>,
+    face: Vx<N>,
+) -> [Fx<N>; 3] {
     let (n, n_ok) = n.normalize();
-    let mut n = V8::select(n_ok, n, face);
+    let mut n = Vx::select(n_ok, n, face);
     let need_v = SPEC != 0 || sh.two_sided;
     let (v, v_ok) = if need_v {
         p.negated().normalize()
     } else {
-        (V8::splat([0.0; 3]), M8::NONE)
+        (Vx::splat([0.0; 3]), Mx::NONE)
     };
     if sh.two_sided {
-        let flip = n.dot(v).lt(F8::ZERO) & v_ok;
-        n = V8::select(flip, n.negated(), n);
+        let flip = n.dot(v).lt(Fx::ZERO) & v_ok;
+        n = Vx::select(flip, n.negated(), n);
     }
     let channels = if RGB { 3 } else { 1 };
-    let mut total = [F8::ZERO; 3];
+    let mut total = [Fx::ZERO; 3];
     for (c, t) in total.iter_mut().enumerate().take(channels) {
-        *t = F8::splat(m.ambient[c]);
+        *t = Fx::splat(m.ambient[c]);
     }
     for (li, light) in sh.lights.iter().enumerate() {
         let (l, ok, att) = match *light {
             LightF::Point { pos, att } => {
-                let d = V8::splat(pos).minus(p);
+                let d = Vx::splat(pos).minus(p);
                 let dist2 = d.dot(d);
                 let dist = dist2.sqrt();
-                let ok = dist.gt(F8::ZERO);
-                let l = d.scale(F8::select(ok, F8::ONE / dist, F8::ZERO));
+                let ok = dist.gt(Fx::ZERO);
+                let l = d.scale(Fx::select(ok, Fx::ONE / dist, Fx::ZERO));
                 if ATT {
                     let den =
-                        F8::splat(att[0]) + F8::splat(att[1]) * dist + F8::splat(att[2]) * dist2;
-                    let a = F8::ONE / den;
+                        Fx::splat(att[0]) + Fx::splat(att[1]) * dist + Fx::splat(att[2]) * dist2;
+                    let a = Fx::ONE / den;
                     // kc = kl = kq = 0 (or an underflowed d^2): as degenerate as d = 0.
-                    let finite = a.lt(F8::splat(f32::INFINITY)) & den.gt(F8::ZERO);
+                    let finite = a.lt(Fx::splat(f32::INFINITY)) & den.gt(Fx::ZERO);
                     (l, ok & finite, a)
                 } else {
-                    (l, ok, F8::ONE)
+                    (l, ok, Fx::ONE)
                 }
             }
-            LightF::Directional { l } => (V8::splat(l), M8::ALL, F8::ONE),
+            LightF::Directional { l } => (Vx::splat(l), Mx::ALL, Fx::ONE),
         };
         let ndl = n.dot(l);
-        let diff = ndl.max(F8::ZERO);
+        let diff = ndl.max(Fx::ZERO);
         let spec = if SPEC == 0 {
-            F8::ZERO
+            Fx::ZERO
         } else {
-            let gate = ndl.gt(F8::ZERO) & v_ok & ok;
+            let gate = ndl.gt(Fx::ZERO) & v_ok & ok;
             let (base, base_ok) = if SPEC == 1 {
-                let r = n.scale(F8::splat(2.0) * ndl).minus(l);
-                (r.dot(v), M8::ALL)
+                let r = n.scale(Fx::splat(2.0) * ndl).minus(l);
+                (r.dot(v), Mx::ALL)
             } else {
                 let (h, h_ok) = l.plus(v).normalize();
                 (n.dot(h), h_ok)
             };
-            F8::select(gate & base_ok, base.clamped_pow(m.n), F8::ZERO)
+            Fx::select(gate & base_ok, base.clamped_pow(m.n), Fx::ZERO)
         };
         for (c, t) in total.iter_mut().enumerate().take(channels) {
-            let mut term = F8::splat(m.kd_ii[li][c]) * diff;
+            let mut term = Fx::splat(m.kd_ii[li][c]) * diff;
             if SPEC != 0 {
-                term = term + F8::splat(m.ks_ii[li][c]) * spec;
+                term = term + Fx::splat(m.ks_ii[li][c]) * spec;
             }
             if ATT {
                 term = term * att;
             }
-            *t = *t + F8::select(ok, term, F8::ZERO);
+            *t = *t + Fx::select(ok, term, Fx::ZERO);
         }
     }
     if sh.clamp {
         for t in total.iter_mut().take(channels) {
-            *t = t.max(F8::ZERO).min(F8::ONE);
+            *t = t.max(Fx::ZERO).min(Fx::ONE);
         }
     }
     if !RGB {

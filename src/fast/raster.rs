@@ -33,7 +33,7 @@
 use super::bin::BACK;
 use super::kernels::{Shader, shade};
 use super::setup::{RasterTri, SUBPIXEL, View};
-use super::simd::{F8, I8, J8, LANES, M8, V8};
+use super::simd::{F8, Fx, I8, J8, LANES, M8, Mx, V8, Vx};
 use crate::scene::Shading;
 
 /// Tile side in pixels.
@@ -940,7 +940,7 @@ fn run_offsets(a: f64, b: f64) -> F8 {
     for (l, v) in r.iter_mut().enumerate() {
         *v = (a * (l % RUN_W) as f64 + b * (l / RUN_W) as f64) as f32;
     }
-    F8(r)
+    Fx(r)
 }
 
 /// The ids of the run whose first pixel is at `base` (lane l: row l / RUN_W, column l % RUN_W).
@@ -952,7 +952,15 @@ fn load_run(v: &[u32], base: usize) -> U8 {
     U8([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
 }
 
-/// Shading phase: every run of 4 x 2 pixels ([`RUN_W`], [`RUN_H`]), once.
+/// Shading phase: every run of 4 x 2 pixels ([`RUN_W`], [`RUN_H`]), once. Each run's
+/// attributes are merged on their own (a run meets fewer triangles than a wider one), but its
+/// Phong lanes then wait for the next run with Phong lanes of the same material, and the two are
+/// shaded by one 16-lane kernel call. The kernel is a long chain of dependent operations (two
+/// normalisations, the light's distance and attenuation, log2 and exp2 for pow); two independent
+/// chains side by side keep the core busy where one left it waiting (1.05-1.08x a frame on the
+/// peer benchmark). Lane-wise it is the same operations, so the same bits as shading each run
+/// alone. The waiting run is held in locals: kept in an array of runs (a generic count), it
+/// was slower than shading each run alone.
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool>(
     f: &Frame,
@@ -963,6 +971,14 @@ fn shading<const S: u8, const R: bool, const A: bool>(
 ) {
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
     let mut non_finite = M8::NONE;
+    // A run whose Phong lanes wait to be shaded with the next run's.
+    let mut pend_p = V8::splat([0.0; 3]);
+    let mut pend_n = V8::splat([0.0; 3]);
+    let mut pend_face = V8::splat([0.0; 3]);
+    let mut pend_phong = M8::NONE;
+    let mut pend_mat = u32::MAX;
+    let mut pend_colour = [F8::ZERO; 3];
+    let mut pend_base = 0;
     for y in (0..size[1]).step_by(RUN_H) {
         for bx in (0..size[0]).step_by(RUN_W) {
             let base = y * TILE + bx;
@@ -1033,7 +1049,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 // Phong: lanes of one material are shaded together.
                 if phong.any() && pr.material != phong_mat {
                     let mat = &f.shader.materials[phong_mat as usize];
-                    let c = shade::<S, R, A>(f.shader, mat, p, n, face);
+                    let c = shade::<S, R, A, LANES>(f.shader, mat, p, n, face);
                     for ch in 0..3 {
                         colour[ch] = F8::select(phong, c[ch], colour[ch]);
                     }
@@ -1046,29 +1062,97 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 phong = phong | m;
             }
             if phong.any() {
-                let mat = &f.shader.materials[phong_mat as usize];
-                let c = shade::<S, R, A>(f.shader, mat, p, n, face);
-                for ch in 0..3 {
-                    colour[ch] = F8::select(phong, c[ch], colour[ch]);
+                if pend_phong.any() && pend_mat == phong_mat {
+                    // Both runs' Phong lanes in one 16-lane call.
+                    let mat = &f.shader.materials[phong_mat as usize];
+                    let c = shade::<S, R, A, { 2 * LANES }>(
+                        f.shader,
+                        mat,
+                        join(pend_p, p),
+                        join(pend_n, n),
+                        join(pend_face, face),
+                    );
+                    for ch in 0..3 {
+                        pend_colour[ch] = F8::select(pend_phong, half(c[ch], 0), pend_colour[ch]);
+                        colour[ch] = F8::select(phong, half(c[ch], 1), colour[ch]);
+                    }
+                    store_run(buf, pend_base, &pend_colour, &mut non_finite);
+                    store_run(buf, base, &colour, &mut non_finite);
+                    pend_phong = M8::NONE;
+                } else {
+                    if pend_phong.any() {
+                        let mat = &f.shader.materials[pend_mat as usize];
+                        let c = shade::<S, R, A, LANES>(f.shader, mat, pend_p, pend_n, pend_face);
+                        for ch in 0..3 {
+                            pend_colour[ch] = F8::select(pend_phong, c[ch], pend_colour[ch]);
+                        }
+                        store_run(buf, pend_base, &pend_colour, &mut non_finite);
+                    }
+                    // This run waits for the next one.
+                    pend_p = p;
+                    pend_n = n;
+                    pend_face = face;
+                    pend_phong = phong;
+                    pend_mat = phong_mat;
+                    pend_colour = colour;
+                    pend_base = base;
                 }
-            }
-            // Through a whole-run buffer, one 8-lane store per channel (`write_row`): with the
-            // colours stored half a run at a time, LLVM compiled the run's whole shading four
-            // lanes wide.
-            let mut run = [[0.0f32; LANES]; 3];
-            for (ch, c) in colour.iter().enumerate() {
-                non_finite = non_finite | c.non_finite();
-                write_row(&mut run[ch], c.0);
-            }
-            for (ch, c) in run.iter().enumerate() {
-                for r in 0..RUN_H {
-                    let at = base + r * TILE;
-                    buf.col[ch][at..at + RUN_W].copy_from_slice(&c[r * RUN_W..(r + 1) * RUN_W]);
-                }
+            } else {
+                store_run(buf, base, &colour, &mut non_finite);
             }
         }
     }
+    if pend_phong.any() {
+        let mat = &f.shader.materials[pend_mat as usize];
+        let c = shade::<S, R, A, LANES>(f.shader, mat, pend_p, pend_n, pend_face);
+        for ch in 0..3 {
+            pend_colour[ch] = F8::select(pend_phong, c[ch], pend_colour[ch]);
+        }
+        store_run(buf, pend_base, &pend_colour, &mut non_finite);
+    }
     buf.non_finite = non_finite.any();
+}
+
+/// The colours of the run at `base`, through a whole-run buffer, one 8-lane store per channel
+/// (`write_row`): with the colours stored half a run at a time, LLVM compiled the run's whole
+/// shading four lanes wide.
+#[inline(always)]
+fn store_run(buf: &mut TileBuf, base: usize, colour: &[F8; 3], non_finite: &mut M8) {
+    let mut run = [[0.0f32; LANES]; 3];
+    for (ch, c) in colour.iter().enumerate() {
+        *non_finite = *non_finite | c.non_finite();
+        write_row(&mut run[ch], c.0);
+    }
+    for (ch, c) in run.iter().enumerate() {
+        for r in 0..RUN_H {
+            let at = base + r * TILE;
+            buf.col[ch][at..at + RUN_W].copy_from_slice(&c[r * RUN_W..(r + 1) * RUN_W]);
+        }
+    }
+}
+
+/// Two 8-lane vectors side by side as one of 16 lanes.
+#[inline(always)]
+fn join(a: V8, b: V8) -> Vx<{ 2 * LANES }> {
+    let j = |a: F8, b: F8| {
+        let mut r = [0.0; 2 * LANES];
+        r[..LANES].copy_from_slice(&a.0);
+        r[LANES..].copy_from_slice(&b.0);
+        Fx(r)
+    };
+    Vx {
+        x: j(a.x, b.x),
+        y: j(a.y, b.y),
+        z: j(a.z, b.z),
+    }
+}
+
+/// Half `h` (lanes 8 h .. 8 h + 8) of a 16-lane vector.
+#[inline(always)]
+fn half(x: Fx<{ 2 * LANES }>, h: usize) -> F8 {
+    let mut r = [0.0; LANES];
+    r.copy_from_slice(&x.0[h * LANES..(h + 1) * LANES]);
+    Fx(r)
 }
 
 /// Eight u32 lanes (triangle ids).
@@ -1086,7 +1170,7 @@ impl U8 {
         for i in 0..LANES {
             r[i] = -((self.0[i] == v) as i32);
         }
-        M8(r)
+        Mx(r)
     }
     #[inline(always)]
     fn ne(self, v: u32) -> M8 {
@@ -1099,7 +1183,7 @@ impl U8 {
         for i in 0..LANES {
             r[i] = -(((self.0[i] as i32) < (o.0[i] as i32)) as i32);
         }
-        M8(r)
+        Mx(r)
     }
 }
 
@@ -1125,7 +1209,7 @@ fn store_u(v: &mut [u32], at: usize, m: M8, x: U8) {
 fn load(v: &[f32], at: usize) -> F8 {
     let mut r = [0.0; LANES];
     r.copy_from_slice(&v[at..at + LANES]);
-    F8(r)
+    Fx(r)
 }
 
 #[inline(always)]

@@ -141,7 +141,7 @@ fn flush<const S: u8, const R: bool, const A: bool>(
         n.z.0[l] = bn[2];
     }
     let m: &MaterialF = &sh.materials[mat as usize];
-    let c: [F8; 3] = shade::<S, R, A>(sh, m, p, n, V8::splat([0.0, 0.0, 1.0]));
+    let c: [F8; 3] = shade::<S, R, A, LANES>(sh, m, p, n, V8::splat([0.0, 0.0, 1.0]));
     for (l, &(slot, cs, _, _)) in batch.iter().enumerate() {
         out[slot].colour[cs] = [c[0].0[l], c[1].0[l], c[2].0[l]];
     }

@@ -1,7 +1,9 @@
 //! Eight lanes at a time: the value types the rasterizer and the shading kernels compute with.
 //!
 //! [`F8`] (eight f32), [`I8`] (eight i64, for the integer edge functions) and [`M8`] (a lane
-//! mask) are plain arrays with lane-wise operations written as simple loops. They are compiled
+//! mask) are plain arrays with lane-wise operations written as simple loops. The float, mask and
+//! vector types are generic in their lane count ([`Fx`], [`Mx`], [`Vx`]; `F8` is `Fx<8>`), so
+//! that the shading kernel can also run 16 lanes at once (two registers per value). They are compiled
 //! twice: once inside a `#[target_feature(enable = "avx2,fma")]` function, where LLVM turns each
 //! loop into one 256-bit instruction, and once for the baseline target (the portable fallback).
 //! [`Isa::detect`] picks one at run time. Both builds perform the same IEEE operations in the
@@ -18,15 +20,22 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 pub const LANES: usize = 8;
 
-/// Eight f32 lanes.
+/// N f32 lanes ([`F8`]: eight, one AVX2 register).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
-pub struct F8(pub [f32; LANES]);
+pub struct Fx<const N: usize>(pub [f32; N]);
 
-/// Eight lane masks: all ones (true) or zero (false).
+/// N lane masks: all ones (true) or zero (false).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(32))]
-pub struct M8(pub [i32; LANES]);
+pub struct Mx<const N: usize>(pub [i32; N]);
+
+/// Eight f32 lanes.
+pub type F8 = Fx<LANES>;
+/// Eight lane masks.
+pub type M8 = Mx<LANES>;
+/// Three [`Fx`]: a vector per lane.
+pub type V8 = Vx<LANES>;
 
 /// Eight i32 lanes (edge-function values known to be below 2^30 in magnitude).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,7 +65,7 @@ impl J8 {
         for i in 0..LANES {
             r[i] = !(self.0[i] >> 31);
         }
-        M8(r)
+        Mx(r)
     }
 }
 
@@ -80,36 +89,51 @@ macro_rules! lanewise {
         }
     };
 }
-lanewise!(F8, Add, add, +);
-lanewise!(F8, Sub, sub, -);
-lanewise!(F8, Mul, mul, *);
-lanewise!(F8, Div, div, /);
+macro_rules! lanewise_n {
+    ($t:ident, $tr:ident, $f:ident, $op:tt) => {
+        impl<const N: usize> $tr for $t<N> {
+            type Output = $t<N>;
+            #[inline(always)]
+            fn $f(self, o: $t<N>) -> $t<N> {
+                let mut r = self.0;
+                for i in 0..N {
+                    r[i] = self.0[i] $op o.0[i];
+                }
+                $t(r)
+            }
+        }
+    };
+}
+lanewise_n!(Fx, Add, add, +);
+lanewise_n!(Fx, Sub, sub, -);
+lanewise_n!(Fx, Mul, mul, *);
+lanewise_n!(Fx, Div, div, /);
 lanewise!(I8, Add, add, +);
 lanewise!(J8, Add, add, +);
-lanewise!(M8, BitAnd, bitand, &);
-lanewise!(M8, BitOr, bitor, |);
+lanewise_n!(Mx, BitAnd, bitand, &);
+lanewise_n!(Mx, BitOr, bitor, |);
 
-impl Neg for F8 {
-    type Output = F8;
+impl<const N: usize> Neg for Fx<N> {
+    type Output = Fx<N>;
     #[inline(always)]
-    fn neg(self) -> F8 {
+    fn neg(self) -> Fx<N> {
         let mut r = self.0;
         for v in &mut r {
             *v = -*v;
         }
-        F8(r)
+        Fx(r)
     }
 }
 
-impl Not for M8 {
-    type Output = M8;
+impl<const N: usize> Not for Mx<N> {
+    type Output = Mx<N>;
     #[inline(always)]
-    fn not(self) -> M8 {
+    fn not(self) -> Mx<N> {
         let mut r = self.0;
         for v in &mut r {
             *v = !*v;
         }
-        M8(r)
+        Mx(r)
     }
 }
 
@@ -118,9 +142,9 @@ fn mask(b: bool) -> i32 {
     -(b as i32)
 }
 
-impl M8 {
-    pub const NONE: M8 = M8([0; LANES]);
-    pub const ALL: M8 = M8([-1; LANES]);
+impl<const N: usize> Mx<N> {
+    pub const NONE: Self = Mx([0; N]);
+    pub const ALL: Self = Mx([-1; N]);
 
     #[inline(always)]
     pub fn any(self) -> bool {
@@ -136,7 +160,7 @@ impl M8 {
     #[inline(always)]
     pub fn bits(self) -> u32 {
         let mut b = 0;
-        for i in 0..LANES {
+        for i in 0..N {
             b |= ((self.0[i] as u32) >> 31) << i;
         }
         b
@@ -149,12 +173,12 @@ impl M8 {
 
     /// The first `n` lanes set.
     #[inline(always)]
-    pub fn first(n: usize) -> M8 {
-        let mut r = [0; LANES];
+    pub fn first(n: usize) -> Self {
+        let mut r = [0; N];
         for (i, v) in r.iter_mut().enumerate() {
             *v = mask(i < n);
         }
-        M8(r)
+        Mx(r)
     }
 }
 
@@ -182,136 +206,136 @@ impl I8 {
         for i in 0..LANES {
             r[i] = !((self.0[i] >> 32) as i32) >> 31;
         }
-        M8(r)
+        Mx(r)
     }
 }
 
-impl F8 {
-    pub const ZERO: F8 = F8([0.0; LANES]);
-    pub const ONE: F8 = F8([1.0; LANES]);
+impl<const N: usize> Fx<N> {
+    pub const ZERO: Self = Fx([0.0; N]);
+    pub const ONE: Self = Fx([1.0; N]);
 
     #[inline(always)]
-    pub fn splat(v: f32) -> F8 {
-        F8([v; LANES])
+    pub fn splat(v: f32) -> Self {
+        Fx([v; N])
     }
 
     /// `base + i * step` in lane i (i = 0..8, computed exactly as `base + (i as f32) * step`).
     #[inline(always)]
-    pub fn ramp(base: f32, step: f32) -> F8 {
-        let mut r = [0.0; LANES];
+    pub fn ramp(base: f32, step: f32) -> Self {
+        let mut r = [0.0; N];
         for (i, v) in r.iter_mut().enumerate() {
             *v = base + i as f32 * step;
         }
-        F8(r)
+        Fx(r)
     }
 
     #[inline(always)]
-    pub fn sqrt(self) -> F8 {
+    pub fn sqrt(self) -> Self {
         let mut r = self.0;
         for v in &mut r {
             *v = v.sqrt();
         }
-        F8(r)
+        Fx(r)
     }
 
     /// Lane-wise `if a < b { a } else { b }` (never NaN here: inputs are finite).
     #[inline(always)]
-    pub fn min(self, o: F8) -> F8 {
+    pub fn min(self, o: Self) -> Self {
         let mut r = self.0;
-        for i in 0..LANES {
+        for i in 0..N {
             r[i] = if self.0[i] < o.0[i] {
                 self.0[i]
             } else {
                 o.0[i]
             };
         }
-        F8(r)
+        Fx(r)
     }
 
     #[inline(always)]
-    pub fn max(self, o: F8) -> F8 {
+    pub fn max(self, o: Self) -> Self {
         let mut r = self.0;
-        for i in 0..LANES {
+        for i in 0..N {
             r[i] = if self.0[i] > o.0[i] {
                 self.0[i]
             } else {
                 o.0[i]
             };
         }
-        F8(r)
+        Fx(r)
     }
 
     #[inline(always)]
-    pub fn eq(self, o: F8) -> M8 {
-        let mut r = [0; LANES];
-        for i in 0..LANES {
+    pub fn eq(self, o: Self) -> Mx<N> {
+        let mut r = [0; N];
+        for i in 0..N {
             r[i] = mask(self.0[i] == o.0[i]);
         }
-        M8(r)
+        Mx(r)
     }
 
     #[inline(always)]
-    pub fn gt(self, o: F8) -> M8 {
-        let mut r = [0; LANES];
-        for i in 0..LANES {
+    pub fn gt(self, o: Self) -> Mx<N> {
+        let mut r = [0; N];
+        for i in 0..N {
             r[i] = mask(self.0[i] > o.0[i]);
         }
-        M8(r)
+        Mx(r)
     }
 
     #[inline(always)]
-    pub fn lt(self, o: F8) -> M8 {
+    pub fn lt(self, o: Self) -> Mx<N> {
         o.gt(self)
     }
 
     /// Lane-wise `if m { self } else { other }`.
     #[inline(always)]
-    pub fn select(m: M8, a: F8, b: F8) -> F8 {
+    pub fn select(m: Mx<N>, a: Self, b: Self) -> Self {
         let mut r = b.0;
-        for i in 0..LANES {
+        for i in 0..N {
             // Bit-blend so that LLVM emits a blend rather than branches.
             let ab = a.0[i].to_bits();
             let bb = b.0[i].to_bits();
             let mm = m.0[i] as u32;
             r[i] = f32::from_bits((ab & mm) | (bb & !mm));
         }
-        F8(r)
+        Fx(r)
     }
 
     /// `max(0, x)^n` with the base capped at 1, 0 for x <= 0 whatever n (SPEC section 4: no
     /// 0^0 = 1 at the clamp), computed as exp2(n log2 x). Values below 2^-126 flush to 0.
     #[inline(always)]
-    pub fn clamped_pow(self, n: f32) -> F8 {
-        let pos = self.gt(F8::ZERO);
-        let x = self.min(F8::ONE);
-        let x = F8::select(pos, x, F8::ONE);
-        let y = x.log2() * F8::splat(n);
-        F8::select(pos, y.exp2(), F8::ZERO)
+    pub fn clamped_pow(self, n: f32) -> Self {
+        let pos = self.gt(Self::ZERO);
+        let x = self.min(Self::ONE);
+        let x = Self::select(pos, x, Self::ONE);
+        let y = x.log2() * Self::splat(n);
+        Self::select(pos, y.exp2(), Self::ZERO)
     }
 
     /// log2 for x in (0, 1] (normal numbers; subnormals are treated as 2^-126, whose result
     /// after exp2 is 0 anyway). m in [sqrt(1/2), sqrt(2)), t = (m - 1) / (m + 1),
     /// ln m = 2 (t + t^3/3 + t^5/5 + t^7/7 + t^9/9): |t| <= 0.1716, truncation < 3e-10.
     #[inline(always)]
-    pub fn log2(self) -> F8 {
+    pub fn log2(self) -> Self {
         // Written as one lane-wise op per loop, with signed integer compares only (the inputs
         // are positive, so their bits are positive as i32), so that each loop is one vector
         // instruction: a single loop holding the whole computation was left scalar by LLVM.
-        let mut bits = [0i32; LANES];
-        for i in 0..LANES {
+        let mut bits = [0i32; N];
+        for i in 0..N {
             bits[i] = (self.0[i].to_bits() as i32).max(0x0080_0000);
         }
-        let mut e = [0i32; LANES];
-        let mut mb = [0i32; LANES];
-        for i in 0..LANES {
+        let mut e = [0i32; N];
+        let mut mb = [0i32; N];
+        for i in 0..N {
             // m >= sqrt(2): halve it (exponent bits 127 -> 126) and bump e.
             let m = (bits[i] & 0x007f_ffff) | 0x3f80_0000;
             let big = (m > 0x3fb5_04f3) as i32;
             e[i] = ((bits[i] >> 23) & 0xff) - 127 + big;
             mb[i] = m - (big << 23);
         }
-        let mut r = [0.0; LANES];
-        for i in 0..LANES {
+        let mut r = [0.0; N];
+        for i in 0..N {
             let m = f32::from_bits(mb[i] as u32);
             let t = (m - 1.0) / (m + 1.0);
             let t2 = t * t;
@@ -323,20 +347,20 @@ impl F8 {
             let ln_m = 2.0 * t * p;
             r[i] = e[i] as f32 + ln_m * std::f32::consts::LOG2_E;
         }
-        F8(r)
+        Fx(r)
     }
 
     /// 2^y for y <= 0 (y < -126 gives 0): 2^k 2^f with k = round(y), f in [-1/2, 1/2],
     /// 2^f = e^g, g = f ln 2, |g| <= 0.347, Taylor to g^7 (truncation < 5e-9).
     #[inline(always)]
-    pub fn exp2(self) -> F8 {
-        let mut k = [0.0f32; LANES];
-        for i in 0..LANES {
+    pub fn exp2(self) -> Self {
+        let mut k = [0.0f32; N];
+        for i in 0..N {
             let y = self.0[i].max(-127.0);
             k[i] = (y - 0.5).floor() + 1.0; // round half up, k in [-127, 0]
         }
-        let mut r = [0.0; LANES];
-        for i in 0..LANES {
+        let mut r = [0.0; N];
+        for i in 0..N {
             let y = self.0[i].max(-127.0);
             let g = (y - k[i]) * std::f32::consts::LN_2;
             let p = 1.0 / 5040.0;
@@ -353,17 +377,17 @@ impl F8 {
             let m = (k[i] + (8_388_608.0 + 127.0)).to_bits() & 0xff;
             r[i] = p * f32::from_bits(m << 23);
         }
-        F8(r)
+        Fx(r)
     }
 
     /// Lane-wise: infinite or NaN (all exponent bits set).
     #[inline(always)]
-    pub fn non_finite(self) -> M8 {
-        let mut r = [0; LANES];
-        for i in 0..LANES {
+    pub fn non_finite(self) -> Mx<N> {
+        let mut r = [0; N];
+        for i in 0..N {
             r[i] = mask(self.0[i].to_bits() & 0x7f80_0000 == 0x7f80_0000);
         }
-        M8(r)
+        Mx(r)
     }
 
     #[inline(always)]
@@ -372,73 +396,73 @@ impl F8 {
     }
 }
 
-/// Three F8: a vector per lane.
+/// Three [`Fx`]: a vector per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct V8 {
-    pub x: F8,
-    pub y: F8,
-    pub z: F8,
+pub struct Vx<const N: usize> {
+    pub x: Fx<N>,
+    pub y: Fx<N>,
+    pub z: Fx<N>,
 }
 
-impl V8 {
+impl<const N: usize> Vx<N> {
     #[inline(always)]
-    pub fn splat(v: [f32; 3]) -> V8 {
-        V8 {
-            x: F8::splat(v[0]),
-            y: F8::splat(v[1]),
-            z: F8::splat(v[2]),
+    pub fn splat(v: [f32; 3]) -> Self {
+        Vx {
+            x: Fx::splat(v[0]),
+            y: Fx::splat(v[1]),
+            z: Fx::splat(v[2]),
         }
     }
     #[inline(always)]
-    pub fn dot(self, o: V8) -> F8 {
+    pub fn dot(self, o: Self) -> Fx<N> {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     #[inline(always)]
-    pub fn scale(self, s: F8) -> V8 {
-        V8 {
+    pub fn scale(self, s: Fx<N>) -> Self {
+        Vx {
             x: self.x * s,
             y: self.y * s,
             z: self.z * s,
         }
     }
     #[inline(always)]
-    pub fn minus(self, o: V8) -> V8 {
-        V8 {
+    pub fn minus(self, o: Self) -> Self {
+        Vx {
             x: self.x - o.x,
             y: self.y - o.y,
             z: self.z - o.z,
         }
     }
     #[inline(always)]
-    pub fn plus(self, o: V8) -> V8 {
-        V8 {
+    pub fn plus(self, o: Self) -> Self {
+        Vx {
             x: self.x + o.x,
             y: self.y + o.y,
             z: self.z + o.z,
         }
     }
     #[inline(always)]
-    pub fn negated(self) -> V8 {
-        V8 {
+    pub fn negated(self) -> Self {
+        Vx {
             x: -self.x,
             y: -self.y,
             z: -self.z,
         }
     }
     #[inline(always)]
-    pub fn select(m: M8, a: V8, b: V8) -> V8 {
-        V8 {
-            x: F8::select(m, a.x, b.x),
-            y: F8::select(m, a.y, b.y),
-            z: F8::select(m, a.z, b.z),
+    pub fn select(m: Mx<N>, a: Self, b: Self) -> Self {
+        Vx {
+            x: Fx::select(m, a.x, b.x),
+            y: Fx::select(m, a.y, b.y),
+            z: Fx::select(m, a.z, b.z),
         }
     }
     /// (v / |v|, |v| > 0): zero-length lanes give the zero vector and a false mask.
     #[inline(always)]
-    pub fn normalize(self) -> (V8, M8) {
+    pub fn normalize(self) -> (Self, Mx<N>) {
         let len = self.dot(self).sqrt();
-        let ok = len.gt(F8::ZERO);
-        let inv = F8::select(ok, F8::ONE / len, F8::ZERO);
+        let ok = len.gt(Fx::ZERO);
+        let inv = Fx::select(ok, Fx::ONE / len, Fx::ZERO);
         (self.scale(inv), ok)
     }
 }
