@@ -2,6 +2,7 @@
 //! - the 81,920-triangle icosphere (smooth normals) at 1024 x 1024, one point light, Phong /
 //!   Gouraud / flat shading, each with the specialised kernel and with the general one;
 //! - the same into a reused image (`render_into`: no fresh 32 MiB of page faults per frame);
+//! - Phong into a fresh and a reused f32 image (`render_into_f32`: half the bytes);
 //! - one thread vs all threads;
 //! - a 5,120-triangle sphere at 1024 x 1024;
 //! - fast vs reference on the 5,120-triangle sphere at 256 x 256 (the reference is slow at 1024);
@@ -16,7 +17,7 @@ mod fast_support;
 use criterion::{Criterion, criterion_group, criterion_main};
 use fast_support::sphere_scene;
 use phong_oracle::fast::{self, FastOptions};
-use phong_oracle::image_io::Image;
+use phong_oracle::image_io::{Image, ImageF32};
 use phong_oracle::reference::{RenderOptions, render::render as reference_render};
 use phong_oracle::scene::Shading;
 use std::hint::black_box;
@@ -54,6 +55,17 @@ fn bench(c: &mut Criterion) {
         });
     }
     let s = sphere_scene(6, 1024, Shading::Phong);
+    g.bench_function("ico81920_1024_phong_f32_image", |b| {
+        b.iter(|| {
+            let mut img = ImageF32::new(0, 0, [0.0; 4]);
+            fast::render_into_f32(&s, &spec, &mut img).unwrap();
+            black_box(img)
+        })
+    });
+    let mut img32 = ImageF32::new(0, 0, [0.0; 4]);
+    g.bench_function("ico81920_1024_phong_f32_reused_image", |b| {
+        b.iter(|| fast::render_into_f32(&s, &spec, black_box(&mut img32)).unwrap())
+    });
     g.bench_function("ico81920_1024_phong_1_thread", |b| {
         b.iter(|| black_box(fast::render(&s, &one).unwrap()))
     });

@@ -1,7 +1,7 @@
 //! Renders an 81,920-triangle icosphere at 1024 x 1024 N times and prints the mean time per
 //! frame: a small binary to profile (`perf record -g`) and to compare builds.
 //!
-//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer]`
+//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32]`
 //!
 //! - `reused` (default): every frame into the same image (`fast::render_into`); `fresh`: a new
 //!   image per frame, as `fast::render` makes.
@@ -9,12 +9,14 @@
 //!   seen from 3 at 45 degrees, filling most of the image; `peer`: the scene that
 //!   `scripts/bench_pyrender.py` draws and `bench` generates (seen from 5 at 30 degrees, an
 //!   attenuated light), for a side-by-side figure.
+//! - `f64` (default): an f64 [`Image`] (`fast::render_into`, `fast::render`); `f32`: an
+//!   [`ImageF32`] (`fast::render_into_f32`), half the bytes, like pyrender's RGBA32F read-back.
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
 
 use phong_oracle::fast::{self, FastOptions};
-use phong_oracle::image_io::Image;
+use phong_oracle::image_io::{Image, ImageF32};
 use phong_oracle::scene::Shading;
 use std::time::Instant;
 
@@ -28,6 +30,7 @@ fn main() {
     };
     let fresh = args.next().as_deref() == Some("fresh");
     let peer = args.next().as_deref() == Some("peer");
+    let f32_image = args.next().as_deref() == Some("f32");
     let s = if peer {
         let dir = tempfile::tempdir().expect("temporary directory");
         let mode = format!("{sh:?}").to_lowercase();
@@ -39,19 +42,29 @@ fn main() {
     };
     let opts = FastOptions::default();
     let mut img = Image::new(0, 0, [0.0; 4]);
-    fast::render_into(&s, &opts, &mut img).expect("render");
-    let t = Instant::now();
-    for _ in 0..frames {
-        if fresh {
+    let mut img32 = ImageF32::new(0, 0, [0.0; 4]);
+    let mut frame = |fresh: bool| {
+        if f32_image {
+            if fresh {
+                img32 = ImageF32::new(0, 0, [0.0; 4]);
+            }
+            fast::render_into_f32(&s, &opts, &mut img32).expect("render");
+        } else if fresh {
             img = fast::render(&s, &opts).expect("render");
         } else {
             fast::render_into(&s, &opts, &mut img).expect("render");
         }
+    };
+    frame(false);
+    let t = Instant::now();
+    for _ in 0..frames {
+        frame(fresh);
     }
     let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
     println!(
-        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} image, {} scene)",
+        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} {} image, {} scene)",
         if fresh { "fresh" } else { "reused" },
+        if f32_image { "f32" } else { "f64" },
         if peer { "peer" } else { "our" }
     );
 }

@@ -67,6 +67,37 @@ impl Image {
     }
 }
 
+/// A linear RGBA image in f32, row 0 at the top: what the fast f32 rasterizer computes, at half
+/// the memory of an [`Image`] (`fast::render_into_f32`). [`ImageF32::to_image`] widens it
+/// exactly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageF32 {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major, `width * height` pixels of [r, g, b, a].
+    pub pixels: Vec<[f32; 4]>,
+}
+
+impl ImageF32 {
+    /// An image filled with `fill`.
+    pub fn new(width: u32, height: u32, fill: [f32; 4]) -> Self {
+        ImageF32 {
+            width,
+            height,
+            pixels: vec![fill; width as usize * height as usize],
+        }
+    }
+
+    /// The same values in an f64 [`Image`] (every f32 is exactly an f64).
+    pub fn to_image(&self) -> Image {
+        Image {
+            width: self.width,
+            height: self.height,
+            pixels: self.pixels.iter().map(|p| p.map(f64::from)).collect(),
+        }
+    }
+}
+
 /// What can go wrong reading or writing an image; always names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {

@@ -407,3 +407,47 @@ fn frames_reuse_working_memory_without_carrying_anything_over() {
     moved.camera.eye += DVec3::new(0.0, 0.0, 0.01);
     assert!(same_bits(&first, &fast::render(&moved, &opts).unwrap()).is_err());
 }
+
+#[test]
+fn an_f32_image_holds_the_f64_images_values() {
+    // One sample per pixel: every value the fast path stores is an f32 result, so the f32 image
+    // widens to the f64 image bit for bit (every case: flat, Gouraud, Phong, every effect set).
+    // Nine samples: the mean of each pixel is computed in f64 and rounded once to f32.
+    let opts = FastOptions::default();
+    let mut img = phong_oracle::image_io::ImageF32::new(0, 0, [0.0; 4]);
+    for (name, s) in cases() {
+        let want = fast::render(&s, &opts).unwrap();
+        fast::render_into_f32(&s, &opts, &mut img).unwrap();
+        same_bits(&want, &img.to_image()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    let mut s = sphere_scene(3, 70, Shading::Phong);
+    s.render.samples_per_pixel = 9;
+    let want = fast::render(&s, &opts).unwrap();
+    fast::render_into_f32(&s, &opts, &mut img).unwrap();
+    let narrowed = phong_oracle::image_io::Image {
+        pixels: want
+            .pixels
+            .iter()
+            .map(|p| p.map(|c| c as f32 as f64))
+            .collect(),
+        ..want.clone()
+    };
+    same_bits(&narrowed, &img.to_image()).unwrap();
+    // The check can fail: a sum times 1/9 is rarely an f32 value already (with 16 samples every
+    // mean would be, 1/16 being a power of two), so comparing with the unrounded image fails.
+    assert!(same_bits(&want, &img.to_image()).is_err());
+    // A non-finite colour is the same error, at the same pixel, as in an f64 image.
+    let mut huge = sphere_scene(2, 40, Shading::Phong);
+    huge.render.clamp = false;
+    for l in &mut huge.lights {
+        if let phong_oracle::scene::Light::Point { intensity, .. } = l {
+            *intensity = DVec3::splat(3e38);
+        }
+    }
+    let l = huge.lights[0];
+    huge.lights.push(l);
+    let a = fast::render(&huge, &opts).unwrap_err();
+    let b = fast::render_into_f32(&huge, &opts, &mut img).unwrap_err();
+    assert!(matches!(a, FastError::NonFinite { .. }), "{a}");
+    assert_eq!(a.to_string(), b.to_string());
+}

@@ -46,7 +46,7 @@ pub use kernels::KernelId;
 pub use plan::{Plan, plan};
 pub use simd::Isa;
 
-use crate::image_io::Image;
+use crate::image_io::{Image, ImageF32};
 use crate::scene::{Scene, Shading, Visibility};
 use std::path::PathBuf;
 
@@ -113,6 +113,18 @@ pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
 /// pixel is overwritten). For animation loops and benchmarks: a fresh 1024 x 1024 RGBA f64 image
 /// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
 pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
+    let p = plan::plan_to_render(scene, opts);
+    render::render_with(scene, opts, &p, false, img)
+}
+
+/// [`render_into`] into an f32 image: the same values (the fast path computes in f32; only a
+/// multi-sampled mean is rounded once more, to f32), half the bytes written per frame. What a
+/// GPU renderer's RGBA32F read-back gives, hence what the peer benchmark compares.
+pub fn render_into_f32(
+    scene: &Scene,
+    opts: &FastOptions,
+    img: &mut ImageF32,
+) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
     render::render_with(scene, opts, &p, false, img)
 }

@@ -218,7 +218,7 @@ struct Prepared {
 pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
     f: &Frame,
     ty: usize,
-    out: &mut [[f64; 4]],
+    mut out: TileOut,
     buf: &mut TileBuf,
 ) -> Option<usize> {
     let mut bad: Option<usize> = None;
@@ -317,46 +317,12 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
             }
             let bg = f.background;
             if passes == 1 {
-                // Branches hoisted out of the pixel loop and rows zipped with the tile's
-                // buffers, so the loop is a straight f32 -> f64 widening store. A pixel holds a
-                // shaded colour, the background or a coverage count: only the first two can be
-                // non-finite, and the shading phase has said whether any of its colours was, so
-                // the pixels are searched only then (a per-pixel test of the f64 values cost
-                // 4% of a frame).
-                let bgp = [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0];
-                let check = buf.non_finite || bg.iter().any(|c| !c.is_finite());
-                for y in 0..th {
-                    let at = y * width + x0;
-                    let row = &mut out[at..at + tw];
-                    let t = y * TILE..y * TILE + tw;
-                    let cov = &buf.cov[t.clone()];
-                    if f.count {
-                        for (px, &c) in row.iter_mut().zip(cov) {
-                            *px = [0.0, 0.0, 0.0, c as f64];
-                        }
-                        continue;
-                    }
-                    let (r, g, b, id) = (
-                        &buf.col[0][t.clone()],
-                        &buf.col[1][t.clone()],
-                        &buf.col[2][t.clone()],
-                        &buf.id[t],
-                    );
-                    let px = |x: usize| {
-                        if id[x] != NONE {
-                            [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
-                        } else {
-                            bgp
-                        }
-                    };
-                    let found = if check {
-                        write_row_px::<true>(row, px)
-                    } else {
-                        write_row_px::<false>(row, px)
-                    };
-                    if let Some(x) = found {
-                        bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
-                    }
+                let found = match &mut out {
+                    TileOut::F64(o) => write_tile(f, buf, o, [x0, tw, th], 1),
+                    TileOut::F32(o) => write_tile(f, buf, o, [x0, tw, th], 1),
+                };
+                if let Some(i) = found {
+                    bad = Some(bad.map_or(i, |b| b.min(i)));
                 }
             } else {
                 if pass == 0 {
@@ -374,21 +340,12 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
             }
         }
         if passes > 1 {
-            let inv = 1.0 / passes as f64;
-            for y in 0..th {
-                let at = y * width + x0;
-                let px = |x: usize| {
-                    let i = y * TILE + x;
-                    [
-                        buf.acc[0][i] as f64 * inv,
-                        buf.acc[1][i] as f64 * inv,
-                        buf.acc[2][i] as f64 * inv,
-                        buf.acc[3][i] as f64 * inv,
-                    ]
-                };
-                if let Some(x) = write_row_px::<true>(&mut out[at..at + tw], px) {
-                    bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
-                }
+            let found = match &mut out {
+                TileOut::F64(o) => write_tile(f, buf, o, [x0, tw, th], passes),
+                TileOut::F32(o) => write_tile(f, buf, o, [x0, tw, th], passes),
+            };
+            if let Some(i) = found {
+                bad = Some(bad.map_or(i, |b| b.min(i)));
             }
         }
     }
@@ -401,45 +358,181 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
     bad
 }
 
-/// Writes `px(x)` to `dst[x]` for every x and, when `CHECK`, returns the first x whose value is
-/// not finite (checked on the values as they are stored, not read back; without `CHECK`, the
-/// caller knows that every value is finite and None is returned). On x86-64 with a 16-byte-aligned
-/// row (what the allocator gives an f64 image), the pixels go out as streaming stores: the
-/// 32 MiB of a 1024 x 1024 image are written without first being read into the cache, and
-/// without evicting the triangles and bins the other tiles still need.
+/// The image rows of one row of tiles, in the pixel type of the image rendered into.
+pub enum TileOut<'a> {
+    F64(&'a mut [[f64; 4]]),
+    F32(&'a mut [[f32; 4]]),
+}
+
+/// Writes the finished tile at image column `x0`, `tw` x `th` pixels, from `buf` into `out` (the
+/// image rows of its row of tiles): the colour of each covered sample or the background (one
+/// sample pass), the mean over `passes` passes (several), or the coverage counts. Returns the
+/// index in `out` of the first (row-major) pixel holding a non-finite value, if any.
+///
 #[inline(always)]
-fn write_row_px<const CHECK: bool>(
-    dst: &mut [[f64; 4]],
-    px: impl Fn(usize) -> [f64; 4],
+fn write_tile<P: OutPixel>(
+    f: &Frame,
+    buf: &TileBuf,
+    out: &mut [P],
+    [x0, tw, th]: [usize; 3],
+    passes: usize,
 ) -> Option<usize> {
-    let mut any = 0u64;
-    let n = dst.len();
-    #[cfg(target_arch = "x86_64")]
-    if (dst.as_ptr() as usize).is_multiple_of(16) {
-        use std::arch::x86_64::{_mm_set_pd, _mm_stream_pd};
-        let p = dst.as_mut_ptr() as *mut f64;
-        for x in 0..n {
+    let width = f.view.width as usize;
+    let bg = f.background;
+    let mut bad: Option<usize> = None;
+    let mut note = |at: usize, found: Option<usize>| {
+        if let Some(x) = found {
+            bad = Some(bad.map_or(at + x, |b| b.min(at + x)));
+        }
+    };
+    if passes > 1 {
+        let inv = 1.0 / passes as f64;
+        for y in 0..th {
+            let at = y * width + x0;
+            let px = |x: usize| {
+                let i = y * TILE + x;
+                [
+                    buf.acc[0][i] as f64 * inv,
+                    buf.acc[1][i] as f64 * inv,
+                    buf.acc[2][i] as f64 * inv,
+                    buf.acc[3][i] as f64 * inv,
+                ]
+            };
+            note(at, P::write_row::<true>(&mut out[at..at + tw], px));
+        }
+        return bad;
+    }
+    // Branches hoisted out of the pixel loop and rows zipped with the tile's buffers, so the
+    // loop is a straight store. A pixel holds a shaded colour, the background or a coverage
+    // count: only the first two can be non-finite, and the shading phase has said whether any of
+    // its colours was, so the pixels are searched only then (a per-pixel test of the f64 values
+    // cost 4% of a frame).
+    let bgp = [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0];
+    let check = buf.non_finite || bg.iter().any(|c| !c.is_finite());
+    for y in 0..th {
+        let at = y * width + x0;
+        let row = &mut out[at..at + tw];
+        let t = y * TILE..y * TILE + tw;
+        if f.count {
+            let cov = &buf.cov[t];
+            note(
+                at,
+                P::write_row::<false>(row, |x| [0.0, 0.0, 0.0, cov[x] as f64]),
+            );
+            continue;
+        }
+        let (r, g, b, id) = (
+            &buf.col[0][t.clone()],
+            &buf.col[1][t.clone()],
+            &buf.col[2][t.clone()],
+            &buf.id[t],
+        );
+        let px = |x: usize| {
+            if id[x] != NONE {
+                [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
+            } else {
+                bgp
+            }
+        };
+        note(
+            at,
+            if check {
+                P::write_row::<true>(row, px)
+            } else {
+                P::write_row::<false>(row, px)
+            },
+        );
+    }
+    bad
+}
+
+/// A pixel type the tiles write: [f64; 4] ([`crate::image_io::Image`]) or [f32; 4]
+/// ([`crate::image_io::ImageF32`]). The values given are f32 results (exact in either type) or,
+/// multi-sampled, f64 means of f32 sums (rounded once to f32 in an f32 image).
+pub trait OutPixel: Copy + Send + Sync {
+    /// Writes `px(x)` to `dst[x]` for every x and, when `CHECK`, returns the first x whose value
+    /// is not finite (checked on the values as they are stored, not read back; without `CHECK`,
+    /// the caller knows that every value is finite and None is returned). On x86-64 with a
+    /// 16-byte-aligned row (what the allocator gives a large image), the pixels go out as
+    /// streaming stores: the image is written without first being read into the cache, and
+    /// without evicting the triangles and bins the other tiles still need.
+    fn write_row<const CHECK: bool>(
+        dst: &mut [Self],
+        px: impl Fn(usize) -> [f64; 4],
+    ) -> Option<usize>;
+}
+
+impl OutPixel for [f64; 4] {
+    #[inline(always)]
+    fn write_row<const CHECK: bool>(
+        dst: &mut [[f64; 4]],
+        px: impl Fn(usize) -> [f64; 4],
+    ) -> Option<usize> {
+        let mut any = 0u64;
+        let n = dst.len();
+        #[cfg(target_arch = "x86_64")]
+        if (dst.as_ptr() as usize).is_multiple_of(16) {
+            use std::arch::x86_64::{_mm_set_pd, _mm_stream_pd};
+            let p = dst.as_mut_ptr() as *mut f64;
+            for x in 0..n {
+                let v = px(x);
+                if CHECK {
+                    any |= non_finite(v);
+                }
+                // SAFETY: x < dst.len(), so the four f64 at p + 4x are dst[x], borrowed mutably;
+                // p + 4x and p + 4x + 2 are 16-byte aligned (p is, and a pixel is 32 bytes).
+                unsafe {
+                    _mm_stream_pd(p.add(4 * x), _mm_set_pd(v[1], v[0]));
+                    _mm_stream_pd(p.add(4 * x + 2), _mm_set_pd(v[3], v[2]));
+                }
+            }
+            return (any != 0).then(|| first_non_finite(n, px));
+        }
+        for (x, d) in dst.iter_mut().enumerate() {
             let v = px(x);
             if CHECK {
                 any |= non_finite(v);
             }
-            // SAFETY: x < dst.len(), so the four f64 at p + 4x are dst[x], borrowed mutably;
-            // p + 4x and p + 4x + 2 are 16-byte aligned (p is, and a pixel is 32 bytes).
-            unsafe {
-                _mm_stream_pd(p.add(4 * x), _mm_set_pd(v[1], v[0]));
-                _mm_stream_pd(p.add(4 * x + 2), _mm_set_pd(v[3], v[2]));
+            *d = v;
+        }
+        (any != 0).then(|| first_non_finite(n, px))
+    }
+}
+
+impl OutPixel for [f32; 4] {
+    #[inline(always)]
+    fn write_row<const CHECK: bool>(
+        dst: &mut [[f32; 4]],
+        px: impl Fn(usize) -> [f64; 4],
+    ) -> Option<usize> {
+        let mut any = 0u64;
+        let n = dst.len();
+        let narrow = |v: [f64; 4]| v.map(|c| c as f32);
+        #[cfg(target_arch = "x86_64")]
+        if (dst.as_ptr() as usize).is_multiple_of(16) {
+            use std::arch::x86_64::{_mm_set_ps, _mm_stream_ps};
+            let p = dst.as_mut_ptr() as *mut f32;
+            for x in 0..n {
+                let v = px(x);
+                if CHECK {
+                    any |= non_finite(v);
+                }
+                let v = narrow(v);
+                // SAFETY: x < dst.len(), so the four f32 at p + 4x are dst[x], borrowed mutably;
+                // p + 4x is 16-byte aligned (p is, and a pixel is 16 bytes).
+                unsafe { _mm_stream_ps(p.add(4 * x), _mm_set_ps(v[3], v[2], v[1], v[0])) };
             }
+            return (any != 0).then(|| first_non_finite(n, px));
         }
-        return (any != 0).then(|| first_non_finite(n, px));
-    }
-    for (x, d) in dst.iter_mut().enumerate() {
-        let v = px(x);
-        if CHECK {
-            any |= non_finite(v);
+        for (x, d) in dst.iter_mut().enumerate() {
+            let v = px(x);
+            if CHECK {
+                any |= non_finite(v);
+            }
+            *d = narrow(v);
         }
-        *d = v;
+        (any != 0).then(|| first_non_finite(n, px))
     }
-    (any != 0).then(|| first_non_finite(n, px))
 }
 
 /// 1 when any of `v` is infinite or NaN (all exponent bits set), else 0; branch-free.

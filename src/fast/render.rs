@@ -9,11 +9,11 @@ use super::bin::{bin, tiles};
 use super::bsp::{Fragment, painter_order};
 use super::kernels::{KernelId, MaterialF, Shader, shade};
 use super::plan::Plan;
-use super::raster::{Chunk, Frame, SourceTri, TILE, TileBuf, tile_row};
+use super::raster::{Chunk, Frame, OutPixel, SourceTri, TILE, TileBuf, TileOut, tile_row};
 use super::setup::{BATCH, ClipVertex, View, setup_batch, setup_polygon};
 use super::simd::{F8, Isa, LANES, V8};
 use super::{FastError, FastOptions};
-use crate::image_io::Image;
+use crate::image_io::{Image, ImageF32};
 use crate::scene::{FlatColor, Scene, Shading, Visibility};
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -30,7 +30,7 @@ pub const CHUNK: usize = 4096;
 /// attenuation, normalisation) must stay far from f32's 3.4e38.
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
-type TileRowFn = fn(&Frame, usize, &mut [[f64; 4]], &mut TileBuf) -> Option<usize>;
+type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
 type SourcesFn = fn(&Scene, &Shader, usize, &mut [SourceTri], Shading, bool) -> f64;
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair.
@@ -44,7 +44,7 @@ macro_rules! entry {
     ($s:literal, $r:literal, $a:literal, $isa:expr) => {{
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
-        fn tile_avx2(f: &Frame, ty: usize, out: &mut [[f64; 4]], b: &mut TileBuf) -> Option<usize> {
+        fn tile_avx2(f: &Frame, ty: usize, out: TileOut, b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a, true>(f, ty, out, b)
         }
         #[cfg(target_arch = "x86_64")]
@@ -59,12 +59,7 @@ macro_rules! entry {
         ) -> f64 {
             prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o)
         }
-        fn tile_portable(
-            f: &Frame,
-            ty: usize,
-            out: &mut [[f64; 4]],
-            b: &mut TileBuf,
-        ) -> Option<usize> {
+        fn tile_portable(f: &Frame, ty: usize, out: TileOut, b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a, false>(f, ty, out, b)
         }
         fn src_portable(
@@ -285,13 +280,58 @@ fn setup_fn(isa: Isa) -> SetupFn {
     }
 }
 
+/// An image the tiles can render into: [`Image`] (f64) or [`ImageF32`].
+pub trait FastImage: Send {
+    type Px: OutPixel;
+    fn size(&self) -> (u32, u32);
+    fn pixels_mut(&mut self) -> &mut [Self::Px];
+    /// Replaces the image by a zeroed one of `width` x `height`.
+    fn reset(&mut self, width: u32, height: u32);
+    /// The rows of one row of tiles, for [`tile_row`].
+    fn tile_out(rows: &mut [Self::Px]) -> TileOut<'_>;
+}
+
+impl FastImage for Image {
+    type Px = [f64; 4];
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+    fn pixels_mut(&mut self) -> &mut [[f64; 4]] {
+        &mut self.pixels
+    }
+    fn reset(&mut self, width: u32, height: u32) {
+        *self = Image::new(width, height, [0.0; 4]);
+        advise_huge_pages(&self.pixels);
+    }
+    fn tile_out(rows: &mut [[f64; 4]]) -> TileOut<'_> {
+        TileOut::F64(rows)
+    }
+}
+
+impl FastImage for ImageF32 {
+    type Px = [f32; 4];
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+    fn pixels_mut(&mut self) -> &mut [[f32; 4]] {
+        &mut self.pixels
+    }
+    fn reset(&mut self, width: u32, height: u32) {
+        *self = ImageF32::new(width, height, [0.0; 4]);
+        advise_huge_pages(&self.pixels);
+    }
+    fn tile_out(rows: &mut [[f32; 4]]) -> TileOut<'_> {
+        TileOut::F32(rows)
+    }
+}
+
 /// Renders with the given plan (see [`super::render`]).
-pub(crate) fn render_with(
+pub(crate) fn render_with<I: FastImage>(
     scene: &Scene,
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
-    img: &mut Image,
+    img: &mut I,
 ) -> Result<(), FastError> {
     let spp = opts.spp.unwrap_or(scene.render.samples_per_pixel);
     if spp == 0 || spp > crate::scene::MAX_SAMPLES_PER_PIXEL || plan.k * plan.k != spp {
@@ -333,7 +373,7 @@ pub(crate) fn render_with(
     }
     .map_err(|verts| out_of_range(verts.max(lights_far)))?;
     if let Some(i) = bad {
-        let w = img.width as usize;
+        let w = img.size().0 as usize;
         return Err(FastError::NonFinite {
             file: scene.path.clone(),
             x: (i % w) as u32,
@@ -347,12 +387,12 @@ pub(crate) fn render_with(
 /// value, if any (each tile checks the values as it stores them, so the image is not re-read),
 /// or `Err(distance)` when a vertex is farther than [`MAX_RELATIVE_COORD`] from the eye (the
 /// image is then left as it was).
-fn render_inner(
+fn render_inner<I: FastImage>(
     scene: &Scene,
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
-    img: &mut Image,
+    img: &mut I,
 ) -> Result<Option<usize>, f64> {
     let effects = &plan.effects;
     let shader = Shader::new(scene, effects, opts.force_general);
@@ -479,12 +519,8 @@ fn render_inner(
     };
     let w = scene.camera.width as usize;
     let npx = scene.camera.width as usize * scene.camera.height as usize;
-    if img.width != scene.camera.width
-        || img.height != scene.camera.height
-        || img.pixels.len() != npx
-    {
-        *img = Image::new(scene.camera.width, scene.camera.height, [0.0; 4]);
-        advise_huge_pages(&img.pixels);
+    if img.size() != (scene.camera.width, scene.camera.height) || img.pixels_mut().len() != npx {
+        img.reset(scene.camera.width, scene.camera.height);
     }
     let bar = if opts.progress {
         let b = ProgressBar::with_draw_target(Some(ty as u64), ProgressDrawTarget::stderr());
@@ -497,11 +533,12 @@ fn render_inner(
         ProgressBar::hidden()
     };
     let bad = img
-        .pixels
+        .pixels_mut()
         .par_chunks_mut(TILE * w)
         .enumerate()
         .filter_map(|(row, out)| {
             // One set of tile buffers per worker thread, kept between frames.
+            let out = I::tile_out(out);
             let bad = TILE_BUF.with(|b| (e.tile_row)(&frame, row, out, &mut b.borrow_mut()));
             bar.inc(1);
             bad.map(|i| row * TILE * w + i)
