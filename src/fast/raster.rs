@@ -232,24 +232,35 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
         let tile = ty * f.tiles_x + tx;
         let k = f.view.k as usize;
         let passes = k * k;
-        buf.tris.clear();
-        buf.front.clear();
-        buf.back.clear();
+        // The tile's triangles, and the front- and back-facing ones among them, without a
+        // branch on the facing (it follows the mesh's order, which a predictor cannot): each
+        // index is written to both lists and only the one it belongs to grows.
+        let total: usize = f
+            .chunks
+            .iter()
+            .map(|ch| (ch.offsets[tile + 1] - ch.offsets[tile]) as usize)
+            .sum();
+        buf.tris.resize(total, (0, 0));
+        buf.front.resize(total, 0);
+        buf.back.resize(total, 0);
+        let (mut j, mut nf, mut nb) = (0, 0, 0);
         for (c, chunk) in f.chunks.iter().enumerate() {
             let (a, b) = (
                 chunk.offsets[tile] as usize,
                 chunk.offsets[tile + 1] as usize,
             );
             for &i in &chunk.items[a..b] {
-                let j = buf.tris.len() as u32;
-                buf.tris.push((c as u32, i & !BACK));
-                if i & BACK == 0 {
-                    buf.front.push(j);
-                } else {
-                    buf.back.push(j);
-                }
+                buf.tris[j] = (c as u32, i & !BACK);
+                buf.front[nf] = j as u32;
+                buf.back[nb] = j as u32;
+                let back = (i >> 31) as usize;
+                nf += 1 - back;
+                nb += back;
+                j += 1;
             }
         }
+        buf.front.truncate(nf);
+        buf.back.truncate(nb);
         for pass in 0..passes {
             let s = [pass % k, pass / k];
             buf.depth.fill(f32::NEG_INFINITY);
