@@ -379,7 +379,6 @@ pub enum TileOut<'a> {
 /// image rows of its row of tiles): the colour of each covered sample or the background (one
 /// sample pass), the mean over `passes` passes (several), or the coverage counts. Returns the
 /// index in `out` of the first (row-major) pixel holding a non-finite value, if any.
-///
 #[inline(always)]
 fn write_tile<P: OutPixel>(
     f: &Frame,
