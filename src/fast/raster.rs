@@ -361,7 +361,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
         }
     }
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: SSE2 is part of x86_64. Orders the streaming stores of `write_row_px` before
+    // SAFETY: SSE2 is part of x86_64. Orders the streaming stores of `write_pixels` before
     // whatever follows (the image is read by other threads after the parallel loop).
     unsafe {
         std::arch::x86_64::_mm_sfence()
@@ -408,7 +408,7 @@ fn write_tile<P: OutPixel>(
                     buf.acc[3][i] as f64 * inv,
                 ]
             };
-            note(at, P::write_row::<true>(&mut out[at..at + tw], px));
+            note(at, write_pixels::<P, true>(&mut out[at..at + tw], px));
         }
         return bad;
     }
@@ -427,7 +427,7 @@ fn write_tile<P: OutPixel>(
             let cov = &buf.cov[t];
             note(
                 at,
-                P::write_row::<false>(row, |x| [0.0, 0.0, 0.0, cov[x] as f64]),
+                write_pixels::<P, false>(row, |x| [0.0, 0.0, 0.0, cov[x] as f64]),
             );
             continue;
         }
@@ -447,9 +447,9 @@ fn write_tile<P: OutPixel>(
         note(
             at,
             if check {
-                P::write_row::<true>(row, px)
+                write_pixels::<P, true>(row, px)
             } else {
-                P::write_row::<false>(row, px)
+                write_pixels::<P, false>(row, px)
             },
         );
     }
@@ -460,89 +460,85 @@ fn write_tile<P: OutPixel>(
 /// ([`crate::image_io::ImageF32`]). The values given are f32 results (exact in either type) or,
 /// multi-sampled, f64 means of f32 sums (rounded once to f32 in an f32 image).
 pub trait OutPixel: Copy + Send + Sync {
-    /// Writes `px(x)` to `dst[x]` for every x and, when `CHECK`, returns the first x whose value
-    /// is not finite (checked on the values as they are stored, not read back; without `CHECK`,
-    /// the caller knows that every value is finite and None is returned). On x86-64 with a
-    /// 16-byte-aligned row (what the allocator gives a large image), the pixels go out as
-    /// streaming stores: the image is written without first being read into the cache, and
-    /// without evicting the triangles and bins the other tiles still need.
-    fn write_row<const CHECK: bool>(
-        dst: &mut [Self],
-        px: impl Fn(usize) -> [f64; 4],
-    ) -> Option<usize>;
+    /// The pixel holding `v`.
+    fn from_f64(v: [f64; 4]) -> Self;
+    /// Stores `v` at `p` with streaming stores (written without first being read into the cache).
+    ///
+    /// # Safety
+    /// `p` must be valid for writing one pixel and 16-byte aligned.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn stream(p: *mut Self, v: Self);
 }
 
 impl OutPixel for [f64; 4] {
     #[inline(always)]
-    fn write_row<const CHECK: bool>(
-        dst: &mut [[f64; 4]],
-        px: impl Fn(usize) -> [f64; 4],
-    ) -> Option<usize> {
-        let mut any = 0u64;
-        let n = dst.len();
-        #[cfg(target_arch = "x86_64")]
-        if (dst.as_ptr() as usize).is_multiple_of(16) {
-            use std::arch::x86_64::{_mm_set_pd, _mm_stream_pd};
-            let p = dst.as_mut_ptr() as *mut f64;
-            for x in 0..n {
-                let v = px(x);
-                if CHECK {
-                    any |= non_finite(v);
-                }
-                // SAFETY: x < dst.len(), so the four f64 at p + 4x are dst[x], borrowed mutably;
-                // p + 4x and p + 4x + 2 are 16-byte aligned (p is, and a pixel is 32 bytes).
-                unsafe {
-                    _mm_stream_pd(p.add(4 * x), _mm_set_pd(v[1], v[0]));
-                    _mm_stream_pd(p.add(4 * x + 2), _mm_set_pd(v[3], v[2]));
-                }
-            }
-            return (any != 0).then(|| first_non_finite(n, px));
+    fn from_f64(v: [f64; 4]) -> Self {
+        v
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn stream(p: *mut Self, v: Self) {
+        use std::arch::x86_64::{_mm_set_pd, _mm_stream_pd};
+        let p = p as *mut f64;
+        // SAFETY: the pixel's four f64 at p are writable (the caller's promise); p and p + 2 are
+        // 16-byte aligned (p is).
+        unsafe {
+            _mm_stream_pd(p, _mm_set_pd(v[1], v[0]));
+            _mm_stream_pd(p.add(2), _mm_set_pd(v[3], v[2]));
         }
-        for (x, d) in dst.iter_mut().enumerate() {
-            let v = px(x);
-            if CHECK {
-                any |= non_finite(v);
-            }
-            *d = v;
-        }
-        (any != 0).then(|| first_non_finite(n, px))
     }
 }
 
 impl OutPixel for [f32; 4] {
     #[inline(always)]
-    fn write_row<const CHECK: bool>(
-        dst: &mut [[f32; 4]],
-        px: impl Fn(usize) -> [f64; 4],
-    ) -> Option<usize> {
-        let mut any = 0u64;
-        let n = dst.len();
-        let narrow = |v: [f64; 4]| v.map(|c| c as f32);
-        #[cfg(target_arch = "x86_64")]
-        if (dst.as_ptr() as usize).is_multiple_of(16) {
-            use std::arch::x86_64::{_mm_set_ps, _mm_stream_ps};
-            let p = dst.as_mut_ptr() as *mut f32;
-            for x in 0..n {
-                let v = px(x);
-                if CHECK {
-                    any |= non_finite(v);
-                }
-                let v = narrow(v);
-                // SAFETY: x < dst.len(), so the four f32 at p + 4x are dst[x], borrowed mutably;
-                // p + 4x is 16-byte aligned (p is, and a pixel is 16 bytes).
-                unsafe { _mm_stream_ps(p.add(4 * x), _mm_set_ps(v[3], v[2], v[1], v[0])) };
-            }
-            return (any != 0).then(|| first_non_finite(n, px));
-        }
-        for (x, d) in dst.iter_mut().enumerate() {
+    fn from_f64(v: [f64; 4]) -> Self {
+        v.map(|c| c as f32)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn stream(p: *mut Self, v: Self) {
+        use std::arch::x86_64::{_mm_set_ps, _mm_stream_ps};
+        // SAFETY: the pixel's four f32 at p are writable and 16-byte aligned (the caller's
+        // promise).
+        unsafe { _mm_stream_ps(p as *mut f32, _mm_set_ps(v[3], v[2], v[1], v[0])) };
+    }
+}
+
+/// Writes `px(x)` to `dst[x]` for every x and, when `CHECK`, returns the first x whose value is
+/// not finite (checked on the values as they are stored, not read back; without `CHECK`, the
+/// caller knows that every value is finite and None is returned). On x86-64 with a
+/// 16-byte-aligned row (what the allocator gives a large image), the pixels go out as streaming
+/// stores: the image is written without first being read into the cache, and without evicting
+/// the triangles and bins the other tiles still need (plain stores: 0.90x a frame).
+#[inline(always)]
+fn write_pixels<P: OutPixel, const CHECK: bool>(
+    dst: &mut [P],
+    px: impl Fn(usize) -> [f64; 4],
+) -> Option<usize> {
+    let mut any = 0u64;
+    let n = dst.len();
+    #[cfg(target_arch = "x86_64")]
+    if (dst.as_ptr() as usize).is_multiple_of(16) {
+        let p = dst.as_mut_ptr();
+        for x in 0..n {
             let v = px(x);
             if CHECK {
                 any |= non_finite(v);
             }
-            *d = narrow(v);
+            // SAFETY: x < dst.len(), so p + x is dst[x], borrowed mutably; it is 16-byte aligned
+            // (p is, and a pixel is 16 or 32 bytes).
+            unsafe { P::stream(p.add(x), P::from_f64(v)) };
         }
-        (any != 0).then(|| first_non_finite(n, px))
+        return (any != 0).then(|| first_non_finite(n, px));
     }
+    for (x, d) in dst.iter_mut().enumerate() {
+        let v = px(x);
+        if CHECK {
+            any |= non_finite(v);
+        }
+        *d = P::from_f64(v);
+    }
+    (any != 0).then(|| first_non_finite(n, px))
 }
 
 /// 1 when any of `v` is infinite or NaN (all exponent bits set), else 0; branch-free.
