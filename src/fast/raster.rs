@@ -209,8 +209,9 @@ struct Prepared {
     mode: Shading,
 }
 
-/// Renders one row of tiles (`ty`) into `out` (the image rows of that tile row, full width).
-/// Returns the index in `out` of the first (row-major) pixel holding a non-finite value, if any.
+/// Renders one row of tiles (`ty`) into `out` (the image rows of that tile row, full width, in
+/// the image's pixel type). Returns the index in those rows of the first (row-major) pixel
+/// holding a non-finite value, if any.
 /// `AVX`: compiled into the AVX2 entry point, which runs only on a CPU that has AVX2
 /// ([`super::Isa::Avx2`]); the hottest loop then uses AVX2 instructions directly
 /// (`rows_avx2`).
@@ -253,7 +254,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 buf.tris[j] = (c as u32, i & !BACK);
                 buf.front[nf] = j as u32;
                 buf.back[nb] = j as u32;
-                let back = (i >> 31) as usize;
+                let back = (i & BACK != 0) as usize;
                 nf += 1 - back;
                 nb += back;
                 j += 1;
