@@ -163,9 +163,9 @@ impl Shader {
     }
 }
 
-/// Shades eight points: `p` camera-relative positions, `n` (unnormalised) normals, `face` the
-/// unit face normals used where `n` has zero length. Returns linear RGB (for `!RGB` all three
-/// lanes-vectors are the one grey channel).
+/// Shades N points (eight, or sixteen for two shading runs at once): `p` camera-relative
+/// positions, `n` (unnormalised) normals, `face` the unit face normals used where `n` has zero
+/// length. Returns linear RGB (for `!RGB` all three lane vectors are the one grey channel).
 #[inline(always)]
 pub fn shade<const SPEC: u8, const RGB: bool, const ATT: bool, const N: usize>(
     sh: &Shader,
