@@ -1148,11 +1148,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 }
                 // Phong: lanes of one material are shaded together.
                 if phong.any() && pr.material != phong_mat {
-                    let mat = &f.shader.materials[phong_mat as usize];
-                    let c = shade::<S, R, A, LANES>(f.shader, mat, p, n, face);
-                    for ch in 0..3 {
-                        colour[ch] = F8::select(phong, c[ch], colour[ch]);
-                    }
+                    colour = shade_run::<S, R, A>(f.shader, phong_mat, [p, n, face], phong, colour);
                     phong = M8::NONE;
                 }
                 phong_mat = pr.material;
@@ -1181,12 +1177,15 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                     pend_phong = M8::NONE;
                 } else {
                     if pend_phong.any() {
-                        let mat = &f.shader.materials[pend_mat as usize];
-                        let c = shade::<S, R, A, LANES>(f.shader, mat, pend_p, pend_n, pend_face);
-                        for ch in 0..3 {
-                            pend_colour[ch] = F8::select(pend_phong, c[ch], pend_colour[ch]);
-                        }
-                        store_run(buf, pend_base, &pend_colour, &mut non_finite);
+                        let attrs = [pend_p, pend_n, pend_face];
+                        let c = shade_run::<S, R, A>(
+                            f.shader,
+                            pend_mat,
+                            attrs,
+                            pend_phong,
+                            pend_colour,
+                        );
+                        store_run(buf, pend_base, &c, &mut non_finite);
                     }
                     // This run waits for the next one.
                     pend_p = p;
@@ -1203,14 +1202,30 @@ fn shading<const S: u8, const R: bool, const A: bool>(
         }
     }
     if pend_phong.any() {
-        let mat = &f.shader.materials[pend_mat as usize];
-        let c = shade::<S, R, A, LANES>(f.shader, mat, pend_p, pend_n, pend_face);
-        for ch in 0..3 {
-            pend_colour[ch] = F8::select(pend_phong, c[ch], pend_colour[ch]);
-        }
-        store_run(buf, pend_base, &pend_colour, &mut non_finite);
+        let attrs = [pend_p, pend_n, pend_face];
+        let c = shade_run::<S, R, A>(f.shader, pend_mat, attrs, pend_phong, pend_colour);
+        store_run(buf, pend_base, &c, &mut non_finite);
     }
     buf.non_finite = non_finite.any();
+}
+
+/// `colour` with the lanes `phong` of one run shaded (material `mat`, attributes
+/// [position, normal, face normal]) by an 8-lane kernel call. By value, so that the run stays in
+/// registers (held in memory, its lane selects became masked stores).
+#[inline(always)]
+fn shade_run<const S: u8, const R: bool, const A: bool>(
+    sh: &Shader,
+    mat: u32,
+    [p, n, face]: [V8; 3],
+    phong: M8,
+    colour: [F8; 3],
+) -> [F8; 3] {
+    let c = shade::<S, R, A, LANES>(sh, &sh.materials[mat as usize], p, n, face);
+    let mut colour = colour;
+    for ch in 0..3 {
+        colour[ch] = F8::select(phong, c[ch], colour[ch]);
+    }
+    colour
 }
 
 /// The colours of the run at `base`, through a whole-run buffer, one 8-lane store per channel
