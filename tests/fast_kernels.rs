@@ -322,10 +322,11 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
     }
     assert!(e.to_string().contains("--renderer reference"), "{e}");
     // The same overflow in vertex-shaded colours (flat, Gouraud) is found too: the image write
-    // searches for the pixel only when the shading phase saw a non-finite colour. The pixel is
-    // then the first whose interpolated or face colour overflowed, no later than the reference's
-    // first pixel beyond 2 f32::MAX.
-    let first_huge = truth.pixels.iter().position(|p| p[0] > 2.0 * big);
+    // searches for the pixel only when the shading phase saw a non-finite colour. Against the
+    // reference in the same mode, by the argument above: no earlier pixel exceeds 2 f32::MAX
+    // there, and the reported one is covered. A flat pixel's colour is its triangle's one value,
+    // so it also exceeds f32::MAX / 2; a Gouraud pixel need not (a vertex colour overflowed, and
+    // every pixel interpolated from it is non-finite, however far from that vertex).
     for mode in [Shading::Flat, Shading::Gouraud] {
         let opts = FastOptions {
             shading: Some(mode),
@@ -335,15 +336,30 @@ fn bad_input_is_an_error_not_a_panic_or_a_nan() {
         let FastError::NonFinite { x, y, .. } = e else {
             panic!("{mode:?}: expected a non-finite error, got {e}");
         };
+        let truth = phong_oracle::reference::render(
+            &huge,
+            &phong_oracle::reference::RenderOptions {
+                shading: Some(mode),
+                ..Default::default()
+            },
+        );
         let at = y as usize * w + x as usize;
         assert!(
             truth.pixels[at][3] > 0.0,
             "{mode:?}: {e} is a background pixel"
         );
-        if let Some(i) = first_huge {
+        if mode == Shading::Flat {
             assert!(
-                at <= i,
-                "{mode:?}: {e}, but pixel {i} overflows in the reference"
+                truth.pixels[at][0] > big / 2.0,
+                "{mode:?}: {e}: {:?}",
+                truth.pixels[at]
+            );
+        }
+        if let Some(i) = truth.pixels[..at].iter().position(|p| p[0] > 2.0 * big) {
+            panic!(
+                "{mode:?}: {e}: pixel ({}, {}) overflows earlier",
+                i % w,
+                i / w
             );
         }
     }

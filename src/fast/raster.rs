@@ -327,16 +327,8 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 buf.prepared_at.resize(buf.tris.len(), NONE);
                 shading::<S, R, A>(f, [x0, y0], [tw, th], s, buf);
             }
-            let bg = f.background;
-            if passes == 1 {
-                let found = match &mut out {
-                    TileOut::F64(o) => write_tile(f, buf, o, [x0, tw, th], 1),
-                    TileOut::F32(o) => write_tile(f, buf, o, [x0, tw, th], 1),
-                };
-                if let Some(i) = found {
-                    bad = Some(bad.map_or(i, |b| b.min(i)));
-                }
-            } else {
+            if passes > 1 {
+                let bg = f.background;
                 if pass == 0 {
                     for a in &mut buf.acc {
                         a.fill(0.0);
@@ -351,14 +343,13 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 }
             }
         }
-        if passes > 1 {
-            let found = match &mut out {
-                TileOut::F64(o) => write_tile(f, buf, o, [x0, tw, th], passes),
-                TileOut::F32(o) => write_tile(f, buf, o, [x0, tw, th], passes),
-            };
-            if let Some(i) = found {
-                bad = Some(bad.map_or(i, |b| b.min(i)));
-            }
+        // The last (or only) pass's buffers, or the sums over the passes.
+        let found = match &mut out {
+            TileOut::F64(o) => write_tile(f, buf, o, [x0, tw, th], passes),
+            TileOut::F32(o) => write_tile(f, buf, o, [x0, tw, th], passes),
+        };
+        if let Some(i) = found {
+            bad = Some(bad.map_or(i, |b| b.min(i)));
         }
     }
     #[cfg(target_arch = "x86_64")]
@@ -1059,8 +1050,9 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// normalisations, the light's distance and attenuation, log2 and exp2 for pow); two independent
 /// chains side by side keep the core busy where one left it waiting (1.05-1.08x a frame on the
 /// peer benchmark). Lane-wise it is the same operations, so the same bits as shading each run
-/// alone. The waiting run is held in locals: kept in an array of runs (a generic count), it
-/// was slower than shading each run alone.
+/// alone. The waiting run is held in locals: kept in an array of waiting runs (a generic count)
+/// it measured 0.92-0.95x this, and returned from a per-run function as a struct 0.70-0.88x
+/// (the run lived in memory and its lane selects became masked stores).
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool>(
     f: &Frame,
@@ -1210,8 +1202,8 @@ fn shading<const S: u8, const R: bool, const A: bool>(
 }
 
 /// `colour` with the lanes `phong` of one run shaded (material `mat`, attributes
-/// [position, normal, face normal]) by an 8-lane kernel call. By value, so that the run stays in
-/// registers (held in memory, its lane selects became masked stores).
+/// [position, normal, face normal]) by an 8-lane kernel call. By value and with a plain loop over
+/// the channels (the same function with `[0, 1, 2].map` measured 0.96x a frame).
 #[inline(always)]
 fn shade_run<const S: u8, const R: bool, const A: bool>(
     sh: &Shader,
