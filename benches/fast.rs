@@ -3,6 +3,8 @@
 //!   Gouraud / flat shading, each with the specialised kernel and with the general one;
 //! - the same into a reused image (`render_into`: no fresh 32 MiB of page faults per frame);
 //! - Phong into a fresh and a reused f32 image (`render_into_f32`: half the bytes);
+//! - each mode into a reused image from a `fast::Prepared` scene (the sphere certified closed and
+//!   star-shaped, so its hidden back faces are skipped), and the preparation itself;
 //! - one thread vs all threads;
 //! - a 5,120-triangle sphere at 1024 x 1024;
 //! - fast vs reference on the 5,120-triangle sphere at 256 x 256 (the reference is slow at 1024);
@@ -53,8 +55,15 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("ico81920_1024_{name}_reused_image"), |b| {
             b.iter(|| fast::render_into(&s, &spec, black_box(&mut img)).unwrap())
         });
+        let prepared = fast::Prepared::new(&s);
+        g.bench_function(format!("ico81920_1024_{name}_reused_image_prepared"), |b| {
+            b.iter(|| prepared.render_into(&spec, black_box(&mut img)).unwrap())
+        });
     }
     let s = sphere_scene(6, 1024, Shading::Phong);
+    g.bench_function("ico81920_prepare", |b| {
+        b.iter(|| black_box(fast::Prepared::new(black_box(&s))))
+    });
     g.bench_function("ico81920_1024_phong_f32_image", |b| {
         b.iter(|| {
             let mut img = ImageF32::new(0, 0, [0.0; 4]);

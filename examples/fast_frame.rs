@@ -1,7 +1,7 @@
 //! Renders an 81,920-triangle icosphere at 1024 x 1024 N times and prints the mean time per
 //! frame: a small binary to profile (`perf record -g`) and to compare builds.
 //!
-//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32]`
+//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32] [prepared|plain]`
 //!
 //! - `reused` (default): every frame into the same image (`fast::render_into`); `fresh`: a new
 //!   image per frame, as `fast::render` makes.
@@ -11,6 +11,9 @@
 //!   attenuated light), for a side-by-side figure.
 //! - `f64` (default): an f64 [`Image`] (`fast::render_into`, `fast::render`); `f32`: an
 //!   [`ImageF32`] (`fast::render_into_f32`), half the bytes, like pyrender's RGBA32F read-back.
+//! - `prepared` (default): frames of a [`fast::Prepared`] scene (prepared once, before the timed
+//!   frames, as a GPU renderer uploads its meshes once: the sphere's back faces are skipped);
+//!   `plain`: `fast::render_into` and friends on the scene itself (every back face drawn).
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
@@ -31,6 +34,7 @@ fn main() {
     let fresh = args.next().as_deref() == Some("fresh");
     let peer = args.next().as_deref() == Some("peer");
     let f32_image = args.next().as_deref() == Some("f32");
+    let plain = args.next().as_deref() == Some("plain");
     let s = if peer {
         let dir = tempfile::tempdir().expect("temporary directory");
         let mode = format!("{sh:?}").to_lowercase();
@@ -41,19 +45,34 @@ fn main() {
         fast_support::sphere_scene(6, 1024, sh)
     };
     let opts = FastOptions::default();
+    let t = Instant::now();
+    let prep = fast::Prepared::new(&s);
+    let prepare_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut img = Image::new(0, 0, [0.0; 4]);
     let mut img32 = ImageF32::new(0, 0, [0.0; 4]);
     let mut frame = |fresh: bool| {
-        if f32_image {
+        let r = if f32_image {
             if fresh {
                 img32 = ImageF32::new(0, 0, [0.0; 4]);
             }
-            fast::render_into_f32(&s, &opts, &mut img32).expect("render");
+            if plain {
+                fast::render_into_f32(&s, &opts, &mut img32)
+            } else {
+                prep.render_into_f32(&opts, &mut img32)
+            }
         } else if fresh {
-            img = fast::render(&s, &opts).expect("render");
+            if plain {
+                fast::render(&s, &opts)
+            } else {
+                prep.render(&opts)
+            }
+            .map(|i| img = i)
+        } else if plain {
+            fast::render_into(&s, &opts, &mut img)
         } else {
-            fast::render_into(&s, &opts, &mut img).expect("render");
-        }
+            prep.render_into(&opts, &mut img)
+        };
+        r.expect("render");
     };
     frame(false);
     let t = Instant::now();
@@ -62,9 +81,14 @@ fn main() {
     }
     let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
     println!(
-        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} {} image, {} scene)",
+        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} {} image, {} scene, {})",
         if fresh { "fresh" } else { "reused" },
         if f32_image { "f32" } else { "f64" },
-        if peer { "peer" } else { "our" }
+        if peer { "peer" } else { "our" },
+        if plain {
+            "plain".to_string()
+        } else {
+            format!("prepared in {prepare_ms:.1} ms")
+        }
     );
 }

@@ -170,8 +170,10 @@ def scene_uniforms(scene) -> dict:
     return u
 
 
-def build_scene(scene, mode: str | None = None):
-    """pyrender.Scene with one node per object (triangle soup, unshared vertices) and camera."""
+def build_scene(scene, mode: str | None = None, double_sided: bool = True):
+    """pyrender.Scene with one node per object (triangle soup, unshared vertices) and camera.
+    double_sided=False lets OpenGL cull back faces (bench_pyrender.py --cull only: SPEC draws
+    both windings)."""
     global _SCENE_UNIFORMS
     _SCENE_UNIFORMS = scene_uniforms(scene)
     bg = np.concatenate([scene.background, [0.0]])
@@ -182,7 +184,7 @@ def build_scene(scene, mode: str | None = None):
         nrm = o.normals.reshape(-1, 3)
         face = np.repeat(o.face_normals, 3, axis=0)
         cen = np.repeat(o.corners.mean(axis=1), 3, axis=0)
-        mat = pyrender.MetallicRoughnessMaterial(doubleSided=True)
+        mat = pyrender.MetallicRoughnessMaterial(doubleSided=double_sided)
         prim = pyrender.Primitive(
             positions=pos, normals=nrm,
             tangents=np.concatenate([face, np.zeros((3 * t, 1))], 1),

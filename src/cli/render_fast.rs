@@ -33,12 +33,15 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
         progress: r.progress,
         ..Default::default()
     };
-    let plan = fast::plan(scene, &opts);
+    // Prepared once, as a frame loop would: the closed objects seen from outside skip their
+    // hidden back faces (`fast::solid`), and `--explain` says which.
+    let prepared = fast::Prepared::new(scene);
+    let plan = prepared.plan(&opts);
     if r.explain && !r.json {
         eprintln!("{plan}");
     }
     let start = Instant::now();
-    let img = fast::render(scene, &opts)?;
+    let img = prepared.render(&opts)?;
     let time_ms = start.elapsed().as_secs_f64() * 1e3;
     image_io::write(r.output, &img, scene.render.encoding)
         .with_context(|| format!("rendering {}", r.scene_path.display()))?;
@@ -82,6 +85,9 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
                 "isa": format!("{:?}", plan.isa),
                 "threads": plan.threads,
                 "tiles": [plan.tiles.0, plan.tiles.1],
+                "back_faces": plan.back_faces.iter().enumerate().map(|(i, b)| serde_json::json!({
+                    "object": i, "skipped": b.skipped, "why": b.why,
+                })).collect::<Vec<_>>(),
             });
         }
         println!("{}", serde_json::to_string_pretty(&out).context("JSON")?);

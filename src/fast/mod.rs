@@ -16,6 +16,8 @@
 //!   draw-order image bit for bit), early depth test, shading once per visible sample.
 //! - [`kernels`]: the shading kernels, specialised per effect set.
 //! - [`bsp`]: the fast path's own BSP order for painter's drawing.
+//! - [`solid`]: objects whose back faces no sample can show (closed, star-shaped, seen from
+//!   outside), found once per scene by [`Prepared`]; their back faces are dropped in setup.
 //! - [`simd`]: the 8-lane types, compiled for AVX2+FMA (chosen at run time) and a portable
 //!   fallback, which give the same bits.
 //!
@@ -40,11 +42,13 @@ pub mod raster;
 pub mod render;
 pub mod setup;
 pub mod simd;
+pub mod solid;
 
 pub use bsp::{Fragment, painter_order};
 pub use kernels::KernelId;
 pub use plan::{Plan, plan};
 pub use simd::Isa;
+pub use solid::{Refusal, Solid, certify};
 
 use crate::image_io::{Image, ImageF32};
 use crate::scene::{Scene, Shading, Visibility};
@@ -114,7 +118,7 @@ pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
 /// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
 pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
-    render::render_with(scene, opts, &p, false, img)
+    render::render_with(scene, &[], opts, &p, false, img)
 }
 
 /// [`render_into`] into an f32 image: the same values (the fast path computes in f32; only a
@@ -126,7 +130,112 @@ pub fn render_into_f32(
     img: &mut ImageF32,
 ) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
-    render::render_with(scene, opts, &p, false, img)
+    render::render_with(scene, &[], opts, &p, false, img)
+}
+
+/// A scene prepared for many frames: [`render()`] and its variants, with the objects whose back
+/// faces can never be seen found once ([`certify`], [`solid`]), so that each frame whose camera
+/// sees them from outside skips their back faces (half the triangles of a closed mesh). Holds the
+/// scene borrowed, so the certificates cannot go stale: the scene cannot change while it lives.
+///
+/// Its images have the same coverage as [`render()`]'s and the same colours except, rarely, at
+/// samples on a silhouette edge, where rounding decided between a front and a back face at equal
+/// depth (see [`solid`]). Preparing costs about a frame's time for a large mesh
+/// (`cargo bench --bench fast -- prepare`).
+#[derive(Debug, Clone)]
+pub struct Prepared<'a> {
+    scene: &'a Scene,
+    solids: Vec<Result<Solid, Refusal>>,
+    /// The certificates alone, as the frame takes them.
+    certified: Vec<Option<Solid>>,
+}
+
+impl<'a> Prepared<'a> {
+    /// Certifies each object of `scene` (in parallel).
+    pub fn new(scene: &'a Scene) -> Prepared<'a> {
+        use rayon::prelude::*;
+        let solids: Vec<Result<Solid, Refusal>> = scene
+            .objects
+            .par_iter()
+            .map(|o| certify(&scene.triangles[o.triangles.clone()]))
+            .collect();
+        let certified = solids.iter().map(|s| s.ok()).collect();
+        Prepared {
+            scene,
+            solids,
+            certified,
+        }
+    }
+
+    pub fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
+    /// One certificate per object of the scene, or why there is none (its back faces are then
+    /// always drawn).
+    pub fn solids(&self) -> &[Result<Solid, Refusal>] {
+        &self.solids
+    }
+
+    /// Per object, whether a frame with `opts` skips its back faces: certified, seen from
+    /// outside, and drawn with the z-buffer.
+    pub fn hidden_back_faces(&self, opts: &FastOptions) -> Vec<bool> {
+        let p = plan::plan_to_render(self.scene, opts);
+        if p.visibility != Visibility::ZBuffer {
+            return vec![false; self.solids.len()];
+        }
+        let view = setup::View::new(&self.scene.camera, p.k);
+        render::hidden_back_faces(self.scene, &self.certified, &view)
+    }
+
+    /// [`plan()`] with, per object, whether its back faces are skipped and why.
+    pub fn plan(&self, opts: &FastOptions) -> Plan {
+        let mut p = plan(self.scene, opts);
+        let skipped = self.hidden_back_faces(opts);
+        p.back_faces = self
+            .solids
+            .iter()
+            .zip(skipped)
+            .map(|(s, skip)| plan::BackFaces {
+                skipped: skip,
+                why: match s {
+                    Err(r) => format!("drawn: {r}"),
+                    Ok(s) if skip => format!(
+                        "skipped: closed and star-shaped, in a ball of radius {:.4} seen from outside",
+                        s.radius
+                    ),
+                    Ok(_) if p.visibility != Visibility::ZBuffer => {
+                        "drawn: closed and star-shaped, but painter's order draws every fragment"
+                            .into()
+                    }
+                    Ok(s) => format!(
+                        "drawn: closed and star-shaped, but its ball (radius {:.4}) is not wholly between the near and far planes",
+                        s.radius
+                    ),
+                },
+            })
+            .collect();
+        p
+    }
+
+    /// [`render()`] of the prepared scene.
+    pub fn render(&self, opts: &FastOptions) -> Result<Image, FastError> {
+        let mut img = Image::new(0, 0, [0.0; 4]);
+        self.render_into(opts, &mut img)?;
+        Ok(img)
+    }
+
+    /// [`render_into`] of the prepared scene.
+    pub fn render_into(&self, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
+        let p = plan::plan_to_render(self.scene, opts);
+        render::render_with(self.scene, &self.certified, opts, &p, false, img)
+    }
+
+    /// [`render_into_f32`] of the prepared scene.
+    pub fn render_into_f32(&self, opts: &FastOptions, img: &mut ImageF32) -> Result<(), FastError> {
+        let p = plan::plan_to_render(self.scene, opts);
+        render::render_with(self.scene, &self.certified, opts, &p, false, img)
+    }
 }
 
 /// For every pixel (row-major), how many triangles cover its sample: the rasterizer's coverage
@@ -138,6 +247,6 @@ pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, Fa
     s.render.samples_per_pixel = 1;
     let p = plan::plan_to_render(&s, opts);
     let mut img = Image::new(0, 0, [0.0; 4]);
-    render::render_with(&s, opts, &p, true, &mut img)?;
+    render::render_with(&s, &[], opts, &p, true, &mut img)?;
     Ok(img.pixels.iter().map(|p| p[3] as u32).collect())
 }

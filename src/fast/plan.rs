@@ -33,6 +33,17 @@ pub struct Plan {
     pub width: u32,
     pub height: u32,
     pub triangles: usize,
+    /// Per object, whether its back faces are skipped ([`super::Prepared::plan`]; empty in a
+    /// plan of the scene alone, whose frames draw every back face).
+    pub back_faces: Vec<BackFaces>,
+}
+
+/// What a frame does with one object's back faces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BackFaces {
+    pub skipped: bool,
+    /// "skipped: ..." or "drawn: ..." with the reason.
+    pub why: String,
 }
 
 /// The plan for `scene` under `opts`, with the triangles counted per shading mode.
@@ -92,6 +103,7 @@ pub(crate) fn plan_to_render(scene: &Scene, opts: &FastOptions) -> Plan {
         width: c.width,
         height: c.height,
         triangles: scene.triangles.len(),
+        back_faces: Vec::new(),
     }
 }
 
@@ -129,6 +141,12 @@ impl fmt::Display for Plan {
                     "painter's order from the fast path's own BSP tree, no depth test",
             }
         )?;
+        if !self.back_faces.is_empty() {
+            writeln!(f, "  back faces")?;
+            for (i, b) in self.back_faces.iter().enumerate() {
+                writeln!(f, "    object {i}: {}", b.why)?;
+            }
+        }
         writeln!(f, "  effects")?;
         for n in &self.effects.notes {
             writeln!(f, "    {n}")?;

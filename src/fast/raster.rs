@@ -56,6 +56,9 @@ pub struct SourceTri {
     pub face: [f32; 3],
     pub material: u32,
     pub shading: Shading,
+    /// Its object is certified ([`super::solid`]) and the frame's camera passed the check, so
+    /// setup drops the triangle when it is back-facing: no sample can show it.
+    pub hidden_back: bool,
     /// Gouraud: the three vertex colours; flat: the colour in slot 0.
     pub colour: [[f32; 3]; 3],
 }

@@ -12,6 +12,7 @@ use super::plan::Plan;
 use super::raster::{Chunk, Frame, OutPixel, SourceTri, TILE, TileBuf, TileOut, tile_row};
 use super::setup::{BATCH, ClipVertex, View, setup_batch, setup_polygon};
 use super::simd::{F8, Isa, LANES, V8};
+use super::solid::Solid;
 use super::{FastError, FastOptions};
 use crate::image_io::{Image, ImageF32};
 use crate::scene::{FlatColor, Scene, Shading, Visibility};
@@ -31,7 +32,7 @@ pub const CHUNK: usize = 4096;
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
 type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
-type SourcesFn = fn(&Scene, &Shader, usize, &mut [SourceTri], Shading, bool) -> f64;
+type SourcesFn = fn(&Scene, &Shader, usize, &mut [SourceTri], Shading, bool, &[bool]) -> f64;
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair.
 #[derive(Clone, Copy)]
@@ -56,8 +57,9 @@ macro_rules! entry {
             out: &mut [SourceTri],
             o: Shading,
             has_o: bool,
+            hidden: &[bool],
         ) -> f64 {
-            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o)
+            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o, hidden)
         }
         fn tile_portable(f: &Frame, ty: usize, out: TileOut, b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a, false>(f, ty, out, b)
@@ -69,8 +71,9 @@ macro_rules! entry {
             out: &mut [SourceTri],
             o: Shading,
             has_o: bool,
+            hidden: &[bool],
         ) -> f64 {
-            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o)
+            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o, hidden)
         }
         match $isa {
             #[cfg(target_arch = "x86_64")]
@@ -78,7 +81,7 @@ macro_rules! entry {
                 // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and
                 // ("fma") returned true.
                 tile_row: |f, ty, out, b| unsafe { tile_avx2(f, ty, out, b) },
-                sources: |sc, sh, i, out, o, h| unsafe { src_avx2(sc, sh, i, out, o, h) },
+                sources: |sc, sh, i, out, o, h, c| unsafe { src_avx2(sc, sh, i, out, o, h, c) },
             },
             _ => Entry {
                 tile_row: tile_portable,
@@ -148,6 +151,8 @@ fn flush<const S: u8, const R: bool, const A: bool>(
 /// flat and Gouraud triangles, shaded eight at a time by the specialised kernel. Returns the
 /// largest camera-relative coordinate of their vertices (max |P - eye| component), for the
 /// range check: measured in the same pass, as the scene's triangles are read only here.
+/// `hidden[o]`: the back faces of object `o` are never visible in this frame (empty: none are
+/// known to be; see [`super::solid`]).
 #[inline(always)]
 fn prepare<const S: u8, const R: bool, const A: bool>(
     scene: &Scene,
@@ -156,6 +161,7 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
     out: &mut [SourceTri],
     override_mode: Shading,
     has_override: bool,
+    hidden: &[bool],
 ) -> f64 {
     let eye = scene.camera.eye;
     let mut far = 0.0f64;
@@ -186,6 +192,7 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
             colour: [[0.0; 3]; 3],
             material: t.material as u32,
             shading,
+            hidden_back: hidden.get(t.object).copied().unwrap_or(false),
         };
     }
     if !vertex_shaded {
@@ -325,9 +332,11 @@ impl FastImage for ImageF32 {
     }
 }
 
-/// Renders with the given plan (see [`super::render`]).
+/// Renders with the given plan (see [`super::render`]); `solids`: the certificates of
+/// [`super::Prepared`], one per object (empty: none).
 pub(crate) fn render_with<I: FastImage>(
     scene: &Scene,
+    solids: &[Option<Solid>],
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
@@ -368,8 +377,8 @@ pub(crate) fn render_with<I: FastImage>(
             .num_threads(n.max(1))
             .build()
             .map_err(|e| FastError::Threads(e.to_string()))?
-            .install(|| render_inner(scene, opts, plan, count, &mut *img)),
-        None => render_inner(scene, opts, plan, count, img),
+            .install(|| render_inner(scene, solids, opts, plan, count, &mut *img)),
+        None => render_inner(scene, solids, opts, plan, count, img),
     }
     .map_err(|verts| out_of_range(verts.max(lights_far)))?;
     if let Some(i) = bad {
@@ -389,6 +398,7 @@ pub(crate) fn render_with<I: FastImage>(
 /// image is then left as it was).
 fn render_inner<I: FastImage>(
     scene: &Scene,
+    solids: &[Option<Solid>],
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
@@ -415,6 +425,7 @@ fn render_inner<I: FastImage>(
         face: [0.0; 3],
         material: 0,
         shading: Shading::Flat,
+        hidden_back: false,
         colour: [[0.0; 3]; 3],
     };
     // The previous frame's working memory, when there is one (its vectors keep their capacity):
@@ -427,8 +438,16 @@ fn render_inner<I: FastImage>(
     // a serial fill of the ~10 MiB a large mesh needs showed in profiles).
     let have = sources.len();
     sources.par_extend((have..n).into_par_iter().map(|_| blank));
-    let prep =
-        |c: usize, out: &mut [SourceTri]| (e.sources)(scene, &shader, c * CHUNK, out, ov, has_ov);
+    // The objects whose back faces no sample of this frame can show (z-buffer only: painter's
+    // order draws what it is given, and coverage counts count every triangle).
+    let hidden: Vec<bool> = if zbuffer && !count {
+        hidden_back_faces(scene, solids, &view)
+    } else {
+        Vec::new()
+    };
+    let prep = |c: usize, out: &mut [SourceTri]| {
+        (e.sources)(scene, &shader, c * CHUNK, out, ov, has_ov, &hidden)
+    };
     let far = if zbuffer {
         let zchunks = &mut scratch.chunks;
         zchunks.truncate(n.div_ceil(CHUNK));
@@ -547,6 +566,16 @@ fn render_inner<I: FastImage>(
     bar.finish_and_clear();
     put_scratch(scratch);
     Ok(bad)
+}
+
+/// Per object, whether its certificate (`solids`, one per object or none) holds for this
+/// frame's camera: the object's ball lies between the near and far planes (see
+/// [`super::solid`]).
+pub(crate) fn hidden_back_faces(scene: &Scene, solids: &[Option<Solid>], view: &View) -> Vec<bool> {
+    solids
+        .iter()
+        .map(|s| s.is_some_and(|s| view.holds_ball(s.center - scene.camera.eye, s.radius)))
+        .collect()
 }
 
 /// A frame's working memory: source triangles and z-buffer setup chunks.

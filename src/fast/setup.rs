@@ -35,6 +35,17 @@ pub const SUBPIXEL: i64 = 1 << SUBPIXEL_BITS;
 /// Guard band: raster coordinates are kept within +-2^21 virtual pixels.
 pub const GUARD_PX: f64 = (1u64 << 21) as f64;
 
+/// Margin of [`View::holds_ball`], relative to the ball's farthest distance from the eye
+/// (|center| + radius).
+///
+/// Derivation: the clipper compares each vertex's f32 view depth d with near and far. That depth
+/// is the camera-relative position rounded to f32 (relative error u = 2^-24 per coordinate) and
+/// then a 3-term f32 dot product with a rotation row that was itself rounded to f32 (error
+/// below 5 u |p| for the products and sums, 3 u |p| for the row): under 9 u |p| ~ 5.4e-7 of the
+/// vertex's distance |p| from the eye, the same for x and y. 1e-5, about 20 times that, keeps the
+/// f32 values on the same side of every plane as the exact ones.
+pub const BALL_SLACK_REL: f64 = 1e-5;
+
 /// The camera as the fast path uses it: rotation into view space (camera-relative, so no
 /// translation), projection scales, clip distances, virtual raster size.
 #[derive(Debug, Clone, Copy)]
@@ -109,6 +120,30 @@ impl View {
             d,
             w: if self.perspective { d } else { 1.0 },
         }
+    }
+
+    /// Whether every point of the ball of `radius` around the camera-relative `center` lies
+    /// strictly between the near and far planes and well inside the guard band, with the
+    /// margin [`BALL_SLACK_REL`]: then no triangle inside the ball is clipped, in exact or in
+    /// this module's f32 arithmetic, and every view ray starts outside the ball (the check of
+    /// [`super::solid`]).
+    pub fn holds_ball(&self, center: DVec3, radius: f64) -> bool {
+        let row = |i: usize| {
+            let r = self.rot[i];
+            DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64)
+        };
+        let (vx, vy, d) = (center.dot(row(0)), center.dot(row(1)), -center.dot(row(2)));
+        let slack = BALL_SLACK_REL * (center.length() + radius);
+        let r = radius + slack;
+        let (near, far) = (self.near as f64, self.far as f64);
+        if !(d - r > near && d + r < far) {
+            return false;
+        }
+        // |x / w| over the ball: at most (|vx| + r) sx / (d - r) (perspective), (|vx| + r) sx
+        // (orthographic); half the guard band's limit.
+        let w = if self.perspective { d - r } else { 1.0 };
+        let fits = |v: f64, s: f32, g: f32| (v.abs() + r) * s as f64 <= 0.5 * g as f64 * w;
+        fits(vx, self.sx, self.gx) && fits(vy, self.sy, self.gy)
     }
 
     /// Signed distances to the six clip planes (inside >= 0): near, far, left, right, bottom, top.
@@ -199,8 +234,9 @@ pub struct RasterTri {
     pub mode: Shading,
     /// Faces the eye: the SPEC face normal (P1 - P3) x (P2 - P3) points toward it, i.e. the
     /// triangle winds counter-clockwise on screen (y up), negatively in y-down raster space.
-    /// Both windings are drawn alike (no culling); the tiles only use this to rasterize likely
-    /// occluders first (see `raster`).
+    /// Both windings are drawn alike; the tiles use this to rasterize likely occluders first
+    /// (see `raster`). The one exception: setup drops the back faces of a source triangle whose
+    /// [`SourceTri::hidden_back`] is set, which no sample can show (see [`super::solid`]).
     pub front: bool,
 }
 
@@ -638,13 +674,18 @@ pub fn setup_batch<const AVX: bool>(
                 c: view.clip(src.p[j]),
                 bary: E[j],
             });
-            setup_polygon(view, source, mode, &v, &mut |t| tris.push(t));
-            continue;
-        }
-        if fate[l] == 0 || !keep[l] || !finite[l] {
+            let hidden = src.hidden_back;
+            setup_polygon(view, source, mode, &v, &mut |t| {
+                if t.front || !hidden {
+                    tris.push(t)
+                }
+            });
             continue;
         }
         let front = area[l] < 0;
+        if fate[l] == 0 || !keep[l] || !finite[l] || (src.hidden_back && !front) {
+            continue;
+        }
         let bary = if front { [E[0], E[2], E[1]] } else { E };
         // Written field by field into the vector's memory: built whole, the triangle was a stack
         // temporary assembled from stores of several widths and then copied with wide loads,
@@ -1158,6 +1199,9 @@ mod batch_tests {
                             colour: [[0.0; 3]; 3],
                             material: 0,
                             shading: [Shading::Flat, Shading::Gouraud, Shading::Phong][i % 3],
+                            // Some marked hidden: their back faces are dropped, the same way on
+                            // the lane-wise and the scalar path.
+                            hidden_back: i % 5 == 1,
                         });
                     }
                     let first = 1000 * round;
@@ -1201,7 +1245,9 @@ mod batch_tests {
                             bary: e[j],
                         });
                         setup_polygon(&view, (first + i) as u32, s.shading, &v, &mut |t| {
-                            scalar.push(key(&t))
+                            if t.front || !s.hidden_back {
+                                scalar.push(key(&t))
+                            }
                         });
                     }
                     assert_eq!(batch, scalar, "{projection:?}, k {k}, round {round}");
