@@ -69,6 +69,38 @@ fn renders_with_the_fast_renderer_and_explains_the_plan() {
             .is_some_and(|a| a.len() == 8),
         "{v}"
     );
+    // tutorial7's object is one open triangle: its back faces are drawn, and the plan says why.
+    assert_eq!(v["plan"]["back_faces"][0]["skipped"], false, "{v}");
+    assert!(
+        v["plan"]["back_faces"][0]["why"]
+            .as_str()
+            .is_some_and(|w| w.starts_with("drawn: not a closed surface")),
+        "{v}"
+    );
+}
+
+/// `--explain` names the objects whose hidden back faces are skipped (the icosphere fixture: a
+/// closed sphere seen from outside).
+#[test]
+fn explains_which_back_faces_are_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.png");
+    let scene = fixture("icosphere.toml");
+    let o = run(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--renderer",
+        "fast",
+        "--explain",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("back faces\n    object 0: skipped: closed and star-shaped"),
+        "{e}"
+    );
 }
 
 #[test]

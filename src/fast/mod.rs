@@ -140,8 +140,8 @@ pub fn render_into_f32(
 ///
 /// Its images have the same coverage as [`render()`]'s and the same colours except, rarely, at
 /// samples on a silhouette edge, where rounding decided between a front and a back face at equal
-/// depth (see [`solid`]). Preparing costs about a frame's time for a large mesh
-/// (`cargo bench --bench fast -- prepare`).
+/// depth (see [`solid`]). Preparing the 81,920-triangle sphere takes about 30 ms, two or three
+/// of its frames (`cargo bench --bench fast -- prepare`).
 #[derive(Debug, Clone)]
 pub struct Prepared<'a> {
     scene: &'a Scene,

@@ -41,7 +41,10 @@
 //! Coverage: nothing. In snapped raster coordinates the object's triangles still form a cycle
 //! (shared vertices snap alike), so at every sample as many back faces cover it as front faces
 //! (the top-left rule keeps this exact on shared edges); a sample a back face covers is covered
-//! by a front face too.
+//! by a front face too. (That needs every front face that setup receives to be drawn: setup
+//! drops zero-area triangles, which cover nothing, and ones whose interpolation planes overflow
+//! f32, which an unclipped triangle has only at extreme scales, such as a mesh of 1e-20 units
+//! seen from 1e-20 away; the tests have not met one.)
 //!
 //! Colour: only where the unculled image showed a back face, which needs the snapped, f32
 //! surface to put a back face nearer than every front face. That happens only within rounding
@@ -50,8 +53,9 @@
 //! snapping distance that the comparison with the reference already leaves to rounding. The
 //! tests (`tests/fast_hidden.rs`) check both claims on random star-shaped meshes and cameras.
 //!
-//! Objects that fail the certificate (open meshes, non-star-shaped ones such as a torus or the
-//! bunny, meshes with their faces inward, any zero-area triangle) and frames that fail the check
+//! Objects that fail the certificate (open meshes, ones that are not star-shaped from their
+//! vertex centroid such as a torus, meshes with their faces inward, any zero-area triangle) and
+//! frames that fail the check
 //! (the eye inside or near the ball, the near plane cutting it) draw every triangle, as before.
 
 use crate::scene::Triangle;
