@@ -18,6 +18,20 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("run phong-oracle")
 }
 
+/// `render SCENE -o OUT --renderer fast EXTRA...`.
+fn render_fast(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--renderer",
+        "fast",
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
@@ -27,15 +41,7 @@ fn renders_with_the_fast_renderer_and_explains_the_plan() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.png");
     let scene = fixture("tutorial7.toml");
-    let o = run(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--renderer",
-        "fast",
-        "--explain",
-    ]);
+    let o = render_fast(&scene, &out, &["--explain"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(out.is_file());
     let e = text(&o.stderr);
@@ -49,16 +55,7 @@ fn renders_with_the_fast_renderer_and_explains_the_plan() {
         assert!(e.contains(want), "--explain lacks {want:?}: {e}");
     }
     assert!(text(&o.stdout).contains("fast"));
-    let o = run(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--renderer",
-        "fast",
-        "--json",
-        "--explain",
-    ]);
+    let o = render_fast(&scene, &out, &["--json", "--explain"]);
     assert_eq!(o.status.code(), Some(0));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(v["renderer"], "fast");
@@ -86,15 +83,7 @@ fn explains_which_back_faces_are_skipped() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.png");
     let scene = fixture("icosphere.toml");
-    let o = run(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--renderer",
-        "fast",
-        "--explain",
-    ]);
+    let o = render_fast(&scene, &out, &["--explain"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let e = text(&o.stderr);
     assert!(
@@ -108,16 +97,7 @@ fn bad_options_exit_2_without_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.exr");
     let scene = fixture("tutorial7.toml");
-    let o = run(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--renderer",
-        "fast",
-        "--spp",
-        "2",
-    ]);
+    let o = render_fast(&scene, &out, &["--spp", "2"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         text(&o.stderr).starts_with("error: "),
@@ -144,14 +124,7 @@ fn every_fixture_scene_renders_fast_close_to_the_reference() {
         if o.status.code() != Some(0) {
             continue; // not a scene the reference renders (e.g. a BSP exercise)
         }
-        let o = run(&[
-            "render",
-            p.to_str().unwrap(),
-            "-o",
-            t.to_str().unwrap(),
-            "--renderer",
-            "fast",
-        ]);
+        let o = render_fast(&p, &t, &[]);
         assert_eq!(
             o.status.code(),
             Some(0),
