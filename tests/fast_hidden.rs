@@ -368,6 +368,15 @@ fn random_scene(seed: u64, shading: Shading, ortho: bool, second: bool) -> Optio
     Some(scene_of(tris, &cam, shading, other))
 }
 
+/// The property below is not vacuous: almost every draw of the generator is certified.
+#[test]
+fn the_generator_yields_certified_meshes() {
+    let made = (0..200u64)
+        .filter(|&seed| random_scene(seed, Shading::Phong, seed % 2 == 0, false).is_some())
+        .count();
+    assert!(made >= 190, "{made} of 200 draws certified");
+}
+
 fn shading_mode(i: u8) -> Shading {
     match i % 3 {
         0 => Shading::Flat,
