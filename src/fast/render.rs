@@ -32,13 +32,15 @@ pub const CHUNK: usize = 4096;
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
 type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
-type SourcesFn = fn(&Scene, &Shader, usize, &mut [SourceTri], Shading, bool, &[bool]) -> f64;
+type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Shading, bool, &[bool]) -> (f64, bool);
+type ShadeFn = fn(&Scene, &Shader, &mut [SourceTri], Option<&[u64]>);
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair.
 #[derive(Clone, Copy)]
 struct Entry {
     tile_row: TileRowFn,
     sources: SourcesFn,
+    shade: ShadeFn,
 }
 
 macro_rules! entry {
@@ -52,28 +54,34 @@ macro_rules! entry {
         #[target_feature(enable = "avx2,fma")]
         fn src_avx2(
             sc: &Scene,
-            sh: &Shader,
             first: usize,
             out: &mut [SourceTri],
             o: Shading,
             has_o: bool,
             hidden: &[bool],
-        ) -> f64 {
-            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o, hidden)
+        ) -> (f64, bool) {
+            prepare(sc, first, out, o, has_o, hidden)
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn shade_avx2(sc: &Scene, sh: &Shader, out: &mut [SourceTri], drawn: Option<&[u64]>) {
+            shade_sources::<$s, $r, $a>(sc, sh, out, drawn)
         }
         fn tile_portable(f: &Frame, ty: usize, out: TileOut, b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a, false>(f, ty, out, b)
         }
         fn src_portable(
             sc: &Scene,
-            sh: &Shader,
             first: usize,
             out: &mut [SourceTri],
             o: Shading,
             has_o: bool,
             hidden: &[bool],
-        ) -> f64 {
-            prepare::<$s, $r, $a>(sc, sh, first, out, o, has_o, hidden)
+        ) -> (f64, bool) {
+            prepare(sc, first, out, o, has_o, hidden)
+        }
+        fn shade_portable(sc: &Scene, sh: &Shader, out: &mut [SourceTri], drawn: Option<&[u64]>) {
+            shade_sources::<$s, $r, $a>(sc, sh, out, drawn)
         }
         match $isa {
             #[cfg(target_arch = "x86_64")]
@@ -81,11 +89,13 @@ macro_rules! entry {
                 // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and
                 // ("fma") returned true.
                 tile_row: |f, ty, out, b| unsafe { tile_avx2(f, ty, out, b) },
-                sources: |sc, sh, i, out, o, h, c| unsafe { src_avx2(sc, sh, i, out, o, h, c) },
+                sources: |sc, i, out, o, h, c| unsafe { src_avx2(sc, i, out, o, h, c) },
+                shade: |sc, sh, out, d| unsafe { shade_avx2(sc, sh, out, d) },
             },
             _ => Entry {
                 tile_row: tile_portable,
                 sources: src_portable,
+                shade: shade_portable,
             },
         }
     }};
@@ -147,22 +157,22 @@ fn flush<const S: u8, const R: bool, const A: bool>(
 }
 
 /// Builds the [`SourceTri`]s of the triangles `first..first + out.len()` (zero-area ones get a
-/// zero face normal and are never drawn): camera-relative positions, normals, and the colours of
-/// flat and Gouraud triangles, shaded eight at a time by the specialised kernel. Returns the
-/// largest camera-relative coordinate of their vertices (max |P - eye| component), for the
-/// range check: measured in the same pass, as the scene's triangles are read only here.
+/// zero face normal and are never drawn): camera-relative positions and normals; their flat and
+/// Gouraud colours are left to [`shade_sources`]. Returns the largest camera-relative coordinate
+/// of their vertices (max |P - eye| component), for the range check: measured in the same pass,
+/// as the scene's triangles are read only here; and whether any triangle here is flat or
+/// Gouraud (shaded at its vertices).
 /// `hidden[o]`: the back faces of object `o` are never visible in this frame (empty: none are
 /// known to be; see [`super::solid`]).
 #[inline(always)]
-fn prepare<const S: u8, const R: bool, const A: bool>(
+fn prepare(
     scene: &Scene,
-    sh: &Shader,
     first: usize,
     out: &mut [SourceTri],
     override_mode: Shading,
     has_override: bool,
     hidden: &[bool],
-) -> f64 {
+) -> (f64, bool) {
     let eye = scene.camera.eye;
     let mut far = 0.0f64;
     // Whether any triangle here is shaded at its vertices (flat or Gouraud): only then does the
@@ -195,9 +205,20 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
             hidden_back: hidden.get(t.object).copied().unwrap_or(false),
         };
     }
-    if !vertex_shaded {
-        return far;
-    }
+    (far, vertex_shaded)
+}
+
+/// The colours of the flat and Gouraud triangles among `out` (built by [`prepare`]), shaded eight
+/// requests at a time by the specialised kernel; `drawn`: a bit per slot, set for the triangles
+/// setup kept (the others are never drawn, so their colours are never read: for a closed mesh
+/// with hidden back faces that is half the vertices; `None`: all).
+#[inline(always)]
+fn shade_sources<const S: u8, const R: bool, const A: bool>(
+    scene: &Scene,
+    sh: &Shader,
+    out: &mut [SourceTri],
+    drawn: Option<&[u64]>,
+) {
     // Shading requests: (slot in `out`, colour slot, position, normal), batched by material.
     let provoking = scene.render.flat_color == FlatColor::ProvokingVertex;
     let mut batch: Batch = Vec::with_capacity(LANES);
@@ -207,6 +228,9 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
         // stores above, was ~8% of this function in `perf annotate` (read as a store-forwarding
         // stall: wide loads after narrower stores).
         if out[slot].shading == Shading::Phong || out[slot].face == [0.0; 3] {
+            continue;
+        }
+        if drawn.is_some_and(|d| d[slot / 64] >> (slot % 64) & 1 == 0) {
             continue;
         }
         let s = out[slot];
@@ -241,7 +265,6 @@ fn prepare<const S: u8, const R: bool, const A: bool>(
         }
     }
     flush::<S, R, A>(sh, &mut batch, batch_mat, out);
-    far
 }
 
 /// The range check's measure of a camera-relative point: its largest coordinate magnitude.
@@ -445,9 +468,8 @@ fn render_inner<I: FastImage>(
     } else {
         Vec::new()
     };
-    let prep = |c: usize, out: &mut [SourceTri]| {
-        (e.sources)(scene, &shader, c * CHUNK, out, ov, has_ov, &hidden)
-    };
+    let prep =
+        |c: usize, out: &mut [SourceTri]| (e.sources)(scene, c * CHUNK, out, ov, has_ov, &hidden);
     let far = if zbuffer {
         let zchunks = &mut scratch.chunks;
         zchunks.truncate(n.div_ceil(CHUNK));
@@ -457,19 +479,35 @@ fn render_inner<I: FastImage>(
             .zip(zchunks.par_iter_mut())
             .enumerate()
             .map(|(c, (out, chunk))| {
-                let far = prep(c, out);
+                let (far, vertex_shaded) = prep(c, out);
                 // Out of range: no setup (the frame ends with the error).
                 if far <= MAX_RELATIVE_COORD {
                     setup(&view, out, c * CHUNK, tx, ty, chunk);
+                    // Colours only for the triangles setup kept.
+                    if vertex_shaded {
+                        let mut drawn = [0u64; CHUNK / 64];
+                        for t in &chunk.tris {
+                            let slot = t.source as usize - c * CHUNK;
+                            drawn[slot / 64] |= 1 << (slot % 64);
+                        }
+                        (e.shade)(scene, &shader, out, Some(&drawn));
+                    }
                 }
                 far
             })
             .reduce(|| 0.0, f64::max)
     } else {
+        // Painter's order: the BSP fragments, set up later, may come from any triangle.
         sources
             .par_chunks_mut(CHUNK)
             .enumerate()
-            .map(|(c, out)| prep(c, out))
+            .map(|(c, out)| {
+                let (far, vertex_shaded) = prep(c, out);
+                if vertex_shaded && far <= MAX_RELATIVE_COORD {
+                    (e.shade)(scene, &shader, out, None);
+                }
+                far
+            })
             .reduce(|| 0.0, f64::max)
     };
     if far > MAX_RELATIVE_COORD {
