@@ -1,5 +1,5 @@
-//! The frame: per-source-triangle preparation (vertex and face colours), setup and binning in
-//! parallel chunks, then the tile rows in parallel.
+//! The frame: per-source-triangle preparation, setup and binning, then the vertex and face
+//! colours of the triangles setup kept, in parallel chunks; then the tile rows in parallel.
 //!
 //! Every parallel split is by data of a fixed size (chunks of [`CHUNK`] primitives, rows of
 //! tiles), never by thread count, and each output pixel is computed by exactly one tile in draw
