@@ -43,7 +43,7 @@ fn star_mesh(levels: u32, radius: impl Fn(DVec3) -> f64, scale: f64, c: DVec3) -
 }
 
 fn sphere(levels: u32) -> Vec<Triangle> {
-    star_mesh(levels, |_| 1.0, 1.0, DVec3::ZERO)
+    fast_support::icosphere(levels, DVec3::ZERO, 1.0, Shading::Phong)
 }
 
 #[test]
@@ -59,8 +59,15 @@ fn certify_accepts_closed_star_shaped_outward_surfaces() {
         DVec3::new(5.0, -1.0, 2.0),
     );
     let s = certify(&bumpy).expect("a bumpy star-shaped mesh is certified");
+    // The vertices lie 2 (1 +- 0.3) from the mesh's centre c, the centroid C within 0.5 of c, so
+    // max |v - C| is within 0.5 of max |v - c|, which is between 2 (half the vertices have a bump
+    // factor >= 1) and 2.6.
     assert!((s.center - DVec3::new(5.0, -1.0, 2.0)).length() < 0.5);
-    assert!(s.radius <= 2.0 * 1.3 + 0.5 && s.radius >= 2.0);
+    assert!(
+        s.radius <= 2.6 + 0.5 && s.radius >= 2.0 - 0.5,
+        "radius {}",
+        s.radius
+    );
 }
 
 #[test]
@@ -310,15 +317,6 @@ fn check_hidden(s: &Scene, plain: &Image, prepared: &Image) -> Result<usize, Str
     Ok(differ)
 }
 
-fn unit(rng: &mut Rng) -> DVec3 {
-    loop {
-        let v = DVec3::new(rng.next(), rng.next(), rng.next()) * 2.0 - DVec3::ONE;
-        if v.length_squared() > 0.01 && v.length_squared() <= 1.0 {
-            return v.normalize();
-        }
-    }
-}
-
 /// A random star-shaped mesh, camera outside it (perspective or orthographic), and maybe a
 /// second object; returns the scene, or `None` for the rare draw whose mesh is not certified.
 fn random_scene(seed: u64, shading: Shading, ortho: bool, second: bool) -> Option<Scene> {
@@ -340,14 +338,14 @@ fn random_scene(seed: u64, shading: Shading, ortho: bool, second: bool) -> Optio
     );
     let solid = certify(&tris).ok()?;
     let dir = loop {
-        let d = unit(&mut rng);
+        let d = rng.unit();
         if d.y.abs() < 0.9 {
             break d;
         }
     };
     let dist = solid.radius * (1.3 + 4.0 * rng.next());
     let eye = solid.center + dir * dist;
-    let target = solid.center + unit(&mut rng) * 0.2 * solid.radius;
+    let target = solid.center + rng.unit() * 0.2 * solid.radius;
     let proj = if ortho {
         format!("ortho_height = {}", solid.radius * (2.0 + 2.0 * rng.next()))
     } else {
@@ -361,8 +359,8 @@ fn random_scene(seed: u64, shading: Shading, ortho: bool, second: bool) -> Optio
     let other = second.then(|| {
         // Through the object's centre, or behind it.
         let back = solid.center - dir * solid.radius * 2.0 * rng.next();
-        let a = unit(&mut rng) * solid.radius * 3.0;
-        let b = unit(&mut rng) * solid.radius * 3.0;
+        let a = rng.unit() * solid.radius * 3.0;
+        let b = rng.unit() * solid.radius * 3.0;
         [back + a, back + b, back - a - b]
     });
     Some(scene_of(tris, &cam, shading, other))

@@ -107,19 +107,10 @@ fn params() -> impl Strategy<Value = Params> {
         )
 }
 
-fn unit(rng: &mut Rng) -> DVec3 {
-    loop {
-        let v = DVec3::new(rng.next(), rng.next(), rng.next()) * 2.0 - 1.0;
-        if v.length_squared() > 0.01 && v.length_squared() <= 1.0 {
-            return v.normalize();
-        }
-    }
-}
-
 /// A vector within `deg` degrees of `n`.
 fn near(rng: &mut Rng, n: DVec3, deg: f64) -> DVec3 {
     let t = (deg.to_radians() * rng.next()).tan();
-    (n + unit(rng).reject_from(n).normalize_or_zero() * t).normalize()
+    (n + rng.unit().reject_from(n).normalize_or_zero() * t).normalize()
 }
 
 fn raster_altitude_ok(cam: &ExactCam, p: &[DVec3; 3]) -> bool {
@@ -146,13 +137,13 @@ fn shading_scene(p: &Params) -> Option<Scene> {
     let mut rng = Rng(p.seed);
     for _ in 0..100 {
         let dir = loop {
-            let d = unit(&mut rng);
+            let d = rng.unit();
             if d.y.abs() < 0.8 {
                 break d;
             }
         };
         let eye = dir * (5.0 + 3.0 * rng.next());
-        let target = unit(&mut rng) * 0.3 * rng.next();
+        let target = rng.unit() * 0.3 * rng.next();
         let proj = if p.ortho {
             format!("ortho_height = {}", 4.0 + 2.0 * rng.next())
         } else {
@@ -168,7 +159,7 @@ fn shading_scene(p: &Params) -> Option<Scene> {
         for _ in 0..p.lights {
             let i = [rng.next(), rng.next(), rng.next()].map(|x| 0.2 + 0.6 * x);
             if rng.next() < 0.7 {
-                let lp = eye + unit(&mut rng) * (1.0 + 2.0 * rng.next());
+                let lp = eye + rng.unit() * (1.0 + 2.0 * rng.next());
                 let att = if p.attenuated {
                     "attenuation = [1, 0.1, 0.02]\n"
                 } else {
@@ -479,14 +470,14 @@ fn translated(s: &Scene, d: DVec3) -> Scene {
 /// A random triangle for the coverage property: biased toward degenerate, tiny, huge and
 /// behind-the-eye cases.
 fn wild_triangle(rng: &mut Rng) -> [DVec3; 3] {
-    let base = unit(rng) * 2.0 * rng.next();
+    let base = rng.unit() * 2.0 * rng.next();
     let kind = (rng.next() * 6.0) as usize;
     let scale = match kind {
         0 => 1e-3,
         1 => 1e3,
         _ => 0.3 + 2.0 * rng.next(),
     };
-    let mut p = [0; 3].map(|_| base + unit(rng) * scale * rng.next());
+    let mut p = [0; 3].map(|_| base + rng.unit() * scale * rng.next());
     match kind {
         2 => p[2] = p[0] + (p[1] - p[0]) * rng.next(), // collinear
         3 => p[1] = p[0],                              // repeated vertex
