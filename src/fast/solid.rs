@@ -112,7 +112,9 @@ pub fn certify(tris: &[Triangle]) -> Result<Solid, Refusal> {
     if tris.is_empty() {
         return Err(Refusal::Empty);
     }
-    // 1. Vertices by exact position, then the directed edges as (from, to) ids.
+    // 1. Vertices by exact position (bit patterns: 0.0 and -0.0 make two vertices, which can
+    // only refuse a closed mesh, never accept an open one), then the directed edges as
+    // (from, to) ids.
     let key = |p: DVec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
     let mut ids: HashMap<[u64; 3], u32> = HashMap::with_capacity(tris.len());
     let mut verts: Vec<DVec3> = Vec::with_capacity(tris.len() / 2 + 3);
