@@ -95,7 +95,6 @@ def main():
                           "shading": "pyrender PBR", "readback": "RGBA8 + depth",
                           "variant": "stock"}))
         return
-    global rp
     import render_pyrender as rp  # sets PYOPENGL_PLATFORM=egl and patches pyrender
     from xr_scene import load_scene
     scene = load_scene(a.scene) if a.scene else builtin_scene(a.width, a.height)

@@ -35,11 +35,11 @@ type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
 type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Shading, bool, &[bool]) -> (f64, bool);
 type ShadeFn = fn(&Scene, &Shader, &mut [SourceTri], Option<&[u64]>);
 
-/// The kernel-specialised entry points for one (kernel, ISA) pair.
+/// The kernel-specialised entry points for one (kernel, ISA) pair: the tiles and the vertex and
+/// face shading.
 #[derive(Clone, Copy)]
 struct Entry {
     tile_row: TileRowFn,
-    sources: SourcesFn,
     shade: ShadeFn,
 }
 
@@ -52,33 +52,11 @@ macro_rules! entry {
         }
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
-        fn src_avx2(
-            sc: &Scene,
-            first: usize,
-            out: &mut [SourceTri],
-            o: Shading,
-            has_o: bool,
-            hidden: &[bool],
-        ) -> (f64, bool) {
-            prepare(sc, first, out, o, has_o, hidden)
-        }
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2,fma")]
         fn shade_avx2(sc: &Scene, sh: &Shader, out: &mut [SourceTri], drawn: Option<&[u64]>) {
             shade_sources::<$s, $r, $a>(sc, sh, out, drawn)
         }
         fn tile_portable(f: &Frame, ty: usize, out: TileOut, b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a, false>(f, ty, out, b)
-        }
-        fn src_portable(
-            sc: &Scene,
-            first: usize,
-            out: &mut [SourceTri],
-            o: Shading,
-            has_o: bool,
-            hidden: &[bool],
-        ) -> (f64, bool) {
-            prepare(sc, first, out, o, has_o, hidden)
         }
         fn shade_portable(sc: &Scene, sh: &Shader, out: &mut [SourceTri], drawn: Option<&[u64]>) {
             shade_sources::<$s, $r, $a>(sc, sh, out, drawn)
@@ -89,12 +67,10 @@ macro_rules! entry {
                 // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and
                 // ("fma") returned true.
                 tile_row: |f, ty, out, b| unsafe { tile_avx2(f, ty, out, b) },
-                sources: |sc, i, out, o, h, c| unsafe { src_avx2(sc, i, out, o, h, c) },
                 shade: |sc, sh, out, d| unsafe { shade_avx2(sc, sh, out, d) },
             },
             _ => Entry {
                 tile_row: tile_portable,
-                sources: src_portable,
                 shade: shade_portable,
             },
         }
@@ -271,6 +247,39 @@ fn shade_sources<const S: u8, const R: bool, const A: bool>(
 #[inline(always)]
 fn eye_distance(d: DVec3) -> f64 {
     d.abs().max_element()
+}
+
+/// [`prepare`] compiled for `isa` (it does not depend on the kernel: one pair of entry points,
+/// not one per kernel).
+fn prepare_fn(isa: Isa) -> SourcesFn {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2(
+        sc: &Scene,
+        first: usize,
+        out: &mut [SourceTri],
+        o: Shading,
+        has_o: bool,
+        hidden: &[bool],
+    ) -> (f64, bool) {
+        prepare(sc, first, out, o, has_o, hidden)
+    }
+    fn portable(
+        sc: &Scene,
+        first: usize,
+        out: &mut [SourceTri],
+        o: Shading,
+        has_o: bool,
+        hidden: &[bool],
+    ) -> (f64, bool) {
+        prepare(sc, first, out, o, has_o, hidden)
+    }
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
+        Isa::Avx2 => |sc, i, out, o, h, c| unsafe { avx2(sc, i, out, o, h, c) },
+        _ => portable,
+    }
 }
 
 type SetupFn = fn(&View, &[SourceTri], usize, usize, usize, &mut Chunk);
@@ -468,8 +477,9 @@ fn render_inner<I: FastImage>(
     } else {
         Vec::new()
     };
+    let sources_fn = prepare_fn(plan.isa);
     let prep =
-        |c: usize, out: &mut [SourceTri]| (e.sources)(scene, c * CHUNK, out, ov, has_ov, &hidden);
+        |c: usize, out: &mut [SourceTri]| sources_fn(scene, c * CHUNK, out, ov, has_ov, &hidden);
     let far = if zbuffer {
         let zchunks = &mut scratch.chunks;
         zchunks.truncate(n.div_ceil(CHUNK));
