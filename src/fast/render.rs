@@ -264,21 +264,11 @@ fn prepare_fn(isa: Isa) -> SourcesFn {
     ) -> (f64, bool) {
         prepare(sc, first, out, o, has_o, hidden)
     }
-    fn portable(
-        sc: &Scene,
-        first: usize,
-        out: &mut [SourceTri],
-        o: Shading,
-        has_o: bool,
-        hidden: &[bool],
-    ) -> (f64, bool) {
-        prepare(sc, first, out, o, has_o, hidden)
-    }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
         Isa::Avx2 => |sc, i, out, o, h, c| unsafe { avx2(sc, i, out, o, h, c) },
-        _ => portable,
+        _ => prepare,
     }
 }
 
