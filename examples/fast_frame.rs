@@ -88,7 +88,11 @@ fn main() {
         if plain {
             "plain".to_string()
         } else {
-            format!("prepared in {prepare_ms:.1} ms")
+            let b = &prep.plan(&opts).back_faces[0];
+            format!(
+                "prepared in {prepare_ms:.1} ms, {} of {} clusters skipped",
+                b.clusters_skipped, b.clusters
+            )
         }
     );
 }

@@ -10,12 +10,16 @@
 //!   the plain image bit for bit;
 //! - where it skips them, coverage (alpha) is the plain image's at every pixel, and colour differs
 //!   only at samples within the coverage slack of an edge of a triangle at the silhouette (one
-//!   that touches an edge between a front and a back face, in exact arithmetic).
+//!   that touches an edge between a front and a back face, in exact arithmetic);
+//! - skipping whole clusters of 64 back faces before setup (`fast::cluster`) changes nothing: the
+//!   image is the same bits as with every back face set up and dropped one by one
+//!   (`FastOptions::keep_clusters`).
 
 mod fast_support;
 
 use fast_support::{ExactCam, Rng, base, inside, same_bits, sphere_scene, with_triangles};
 use glam::{DVec2, DVec3};
+use phong_oracle::fast::cluster::{CLUSTER, Cluster, ClusterCamera};
 use phong_oracle::fast::{self, FastOptions, Prepared, Refusal, certify};
 use phong_oracle::image_io::Image;
 use phong_oracle::scene::{Object, Scene, Shading, Triangle, Visibility};
@@ -402,7 +406,36 @@ proptest! {
         if let Err(e) = check_hidden(&s, &plain, &prepared) {
             prop_assert!(false, "{e}");
         }
+        let keep = FastOptions { keep_clusters: true, ..opts.clone() };
+        if let Err(e) = same_bits(&p.render(&keep).unwrap(), &prepared) {
+            prop_assert!(false, "skipping whole clusters changed the image: {e}");
+        }
     }
+}
+
+/// Clusters skipped whole in the property above: how many of the generator's draws skip some,
+/// so that its comparison with `keep_clusters` is not vacuous.
+#[test]
+fn the_generator_skips_whole_clusters() {
+    let opts = FastOptions::default();
+    let (mut draws, mut skipping, mut skipped, mut all) = (0, 0, 0, 0);
+    for seed in 0..100u64 {
+        let Some(s) = random_scene(seed, Shading::Phong, seed % 2 == 0, false) else {
+            continue;
+        };
+        let b = &Prepared::new(&s).plan(&opts).back_faces[0];
+        draws += 1;
+        skipping += (b.clusters_skipped > 0) as usize;
+        skipped += b.clusters_skipped;
+        all += b.clusters;
+    }
+    eprintln!("{skipping} of {draws} draws skip clusters; {skipped} of {all} clusters skipped");
+    // 40 of 100 when written: the meshes are small (320 or 1,280 triangles, so a cluster is a
+    // twentieth of the mesh or more, and its normals spread widely).
+    assert!(
+        skipping * 4 >= draws,
+        "{skipping} of {draws} draws skip clusters"
+    );
 }
 
 /// A 64 x 48 perspective camera.
@@ -478,6 +511,88 @@ fn frames_that_cannot_skip_draw_every_back_face() {
     same_bits(&fast::render(&s, &opts).unwrap(), &p.render(&opts).unwrap()).unwrap();
 }
 
+/// Whole clusters are skipped only for the objects whose back faces the frame skips: with the
+/// eye inside a large sphere, every cluster of it faces away from the eye (its inside is all
+/// back faces), but it is what the frame shows behind a small sphere in front; the small one
+/// skips clusters, the large one none, and both images are the same bits.
+#[test]
+fn clusters_are_skipped_only_where_back_faces_are() {
+    let opts = FastOptions::default();
+    let cam = small(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 60.0, 0.1);
+    let near = fast_support::icosphere(3, DVec3::new(0.0, 0.0, -4.0), 1.0, Shading::Phong);
+    let mut s = scene_of(near, &cam, Shading::Phong, None);
+    let first = s.triangles.len();
+    assert_eq!(first % 64, 0, "the second object's clusters start aligned");
+    s.triangles.extend(
+        fast_support::icosphere(4, DVec3::ZERO, 10.0, Shading::Phong)
+            .into_iter()
+            .map(|t| Triangle { object: 1, ..t }),
+    );
+    s.objects.push(Object {
+        index: 1,
+        line: s.objects[0].line,
+        triangles: first..s.triangles.len(),
+        ..s.objects[0].clone()
+    });
+    let p = Prepared::new(&s);
+    assert!(p.solids().iter().all(|c| c.is_ok()), "both certified");
+    let plan = p.plan(&opts);
+    let b = &plan.back_faces;
+    assert!(b[0].skipped && b[0].clusters_skipped > 0, "{b:?}");
+    assert!(!b[1].skipped && b[1].clusters_skipped == 0, "{b:?}");
+    // The large sphere's clusters pass the cluster test on their own (from inside, each faces
+    // away): only the object's frame check keeps them.
+    let view = fast::setup::View::new(&s.camera, 1);
+    let cam = ClusterCamera::new(&s.camera, &view);
+    let facing_away = s.triangles[first..]
+        .chunks(CLUSTER)
+        .filter(|c| Cluster::of(1, c).is_some_and(|c| c.skippable(&cam)))
+        .count();
+    assert!(facing_away > 0, "the test would not see a missing check");
+    let keep = FastOptions {
+        keep_clusters: true,
+        ..opts.clone()
+    };
+    let img = p.render(&opts).unwrap();
+    same_bits(&p.render(&keep).unwrap(), &img).unwrap();
+    assert!(
+        img.pixels.iter().all(|q| q[3] == 1.0),
+        "the large sphere fills the view"
+    );
+}
+
+/// A prepared scene in an animation: the camera circles the sphere, so each frame skips clusters
+/// that an earlier frame drew, and between frames another scene of as many triangles is drawn (a
+/// small sphere just in front of the eye). A skipped cluster's slots keep whatever the last frame
+/// put there, which nothing may read: every frame is the same bits as with every back face set
+/// up, and would show the other scene's triangles if setup read them.
+#[test]
+fn an_orbiting_camera_keeps_every_frame() {
+    let opts = FastOptions::default();
+    let keep = FastOptions {
+        keep_clusters: true,
+        ..opts.clone()
+    };
+    let tris = fast_support::icosphere(4, DVec3::ZERO, 1.0, Shading::Gouraud);
+    let cam = small(DVec3::Z * 3.0, DVec3::ZERO, 50.0, 0.1);
+    let mut s = scene_of(tris, &cam, Shading::Gouraud, None);
+    for frame in 0..6 {
+        let a = frame as f64 * std::f64::consts::TAU / 6.0;
+        s.camera.eye = DVec3::new(3.0 * a.sin(), 0.5, 3.0 * a.cos());
+        let mut other = s.clone();
+        other.triangles = fast_support::icosphere(4, s.camera.eye * 0.6, 0.3, Shading::Gouraud);
+        let p = Prepared::new(&s);
+        assert!(
+            p.plan(&opts).back_faces[0].clusters_skipped > 0,
+            "frame {frame}"
+        );
+        fast::render(&other, &opts).unwrap();
+        let img = p.render(&opts).unwrap();
+        let all = p.render(&keep).unwrap();
+        same_bits(&all, &img).unwrap_or_else(|e| panic!("frame {frame}: {e}"));
+    }
+}
+
 /// The cases above that must not skip are the ones where skipping would be wrong: with the eye
 /// inside, an image that skipped the back faces would be the background.
 #[test]
@@ -521,6 +636,19 @@ fn the_benchmark_sphere_keeps_its_image() {
         let differ =
             check_hidden(&s, &plain, &prepared).unwrap_or_else(|e| panic!("{mode:?}: {e}"));
         eprintln!("{mode:?}: {differ} of {} pixels differ", 512 * 512);
+        // Most of the back side goes in whole clusters, and that changes no bit.
+        let b = &p.plan(&opts).back_faces[0];
+        assert!(
+            b.clusters_skipped * 3 > b.clusters,
+            "{mode:?}: {} of {} clusters skipped",
+            b.clusters_skipped,
+            b.clusters
+        );
+        let keep = FastOptions {
+            keep_clusters: true,
+            ..opts.clone()
+        };
+        same_bits(&p.render(&keep).unwrap(), &prepared).unwrap_or_else(|e| panic!("{mode:?}: {e}"));
     }
 }
 

@@ -87,6 +87,7 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
                 "tiles": [plan.tiles.0, plan.tiles.1],
                 "back_faces": plan.back_faces.iter().enumerate().map(|(i, b)| serde_json::json!({
                     "object": i, "skipped": b.skipped, "why": b.why,
+                    "clusters": b.clusters, "clusters_skipped": b.clusters_skipped,
                 })).collect::<Vec<_>>(),
             });
         }

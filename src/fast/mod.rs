@@ -36,6 +36,7 @@
 
 pub mod bin;
 pub mod bsp;
+pub mod cluster;
 pub mod kernels;
 pub mod plan;
 pub mod raster;
@@ -70,6 +71,10 @@ pub struct FastOptions {
     /// first and without skipping triangles hidden behind them (for tests and benchmarks: the
     /// two must give the same image).
     pub draw_order: bool,
+    /// Frames of a [`Prepared`] scene: set up every back face of the objects whose hidden back
+    /// faces are skipped, instead of skipping whole the clusters of them that setup would drop
+    /// ([`cluster`]; for tests and benchmarks: the two must give the same image).
+    pub keep_clusters: bool,
     /// Worker threads (None: rayon's global pool).
     pub threads: Option<usize>,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).
@@ -118,7 +123,7 @@ pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
 /// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
 pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
-    render::render_with(scene, &[], opts, &p, false, img)
+    render::render_with(scene, &[], &[], opts, &p, false, img)
 }
 
 /// [`render_into`] into an f32 image: the same values (the fast path computes in f32; only a
@@ -130,7 +135,7 @@ pub fn render_into_f32(
     img: &mut ImageF32,
 ) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
-    render::render_with(scene, &[], opts, &p, false, img)
+    render::render_with(scene, &[], &[], opts, &p, false, img)
 }
 
 /// A scene prepared for many frames: [`render()`] and its variants, with the objects whose back
@@ -148,6 +153,8 @@ pub struct Prepared<'a> {
     solids: Vec<Result<Solid, Refusal>>,
     /// The certificates alone, as the frame takes them.
     certified: Vec<Option<Solid>>,
+    /// Summaries of the certified objects' triangles, [`cluster::CLUSTER`] at a time.
+    clusters: Vec<Option<cluster::Cluster>>,
 }
 
 impl<'a> Prepared<'a> {
@@ -159,11 +166,13 @@ impl<'a> Prepared<'a> {
             .par_iter()
             .map(|o| certify(&scene.triangles[o.triangles.clone()]))
             .collect();
-        let certified = solids.iter().map(|s| s.ok()).collect();
+        let certified: Vec<Option<Solid>> = solids.iter().map(|s| s.ok()).collect();
+        let clusters = cluster::clusters(&scene.triangles, &certified);
         Prepared {
             scene,
             solids,
             certified,
+            clusters,
         }
     }
 
@@ -188,21 +197,36 @@ impl<'a> Prepared<'a> {
         render::hidden_back_faces(self.scene, &self.certified, &view)
     }
 
-    /// [`plan()`] with, per object, whether its back faces are skipped and why.
+    /// [`plan()`] with, per object, whether its back faces are skipped and why, and how many of
+    /// its clusters ([`cluster`]) the frame skips whole.
     pub fn plan(&self, opts: &FastOptions) -> Plan {
         let mut p = plan(self.scene, opts);
         let skipped = self.hidden_back_faces(opts);
+        let (mut clusters, mut clusters_skipped) =
+            (vec![0; self.solids.len()], vec![0; self.solids.len()]);
+        let view = setup::View::new(&self.scene.camera, p.k);
+        let cam = cluster::ClusterCamera::new(&self.scene.camera, &view);
+        for c in self.clusters.iter().flatten() {
+            clusters[c.object] += 1;
+            if skipped[c.object] && !opts.keep_clusters && c.skippable(&cam) {
+                clusters_skipped[c.object] += 1;
+            }
+        }
         p.back_faces = self
             .solids
             .iter()
             .zip(skipped)
-            .map(|(s, skip)| plan::BackFaces {
+            .enumerate()
+            .map(|(o, (s, skip))| plan::BackFaces {
                 skipped: skip,
                 why: match s {
                     Err(r) => format!("drawn: {r}"),
                     Ok(s) if skip => format!(
-                        "skipped: closed and star-shaped, in a ball of radius {:.4} seen from outside",
-                        s.radius
+                        "skipped: closed and star-shaped, in a ball of radius {:.4} seen from outside; {} of {} clusters of {} triangles skipped whole before setup",
+                        s.radius,
+                        clusters_skipped[o],
+                        clusters[o],
+                        cluster::CLUSTER
                     ),
                     Ok(_) if p.visibility != Visibility::ZBuffer => {
                         "drawn: closed and star-shaped, but painter's order draws every fragment"
@@ -213,6 +237,8 @@ impl<'a> Prepared<'a> {
                         s.radius
                     ),
                 },
+                clusters: clusters[o],
+                clusters_skipped: clusters_skipped[o],
             })
             .collect();
         p
@@ -227,14 +253,22 @@ impl<'a> Prepared<'a> {
 
     /// [`render_into`] of the prepared scene.
     pub fn render_into(&self, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
-        let p = plan::plan_to_render(self.scene, opts);
-        render::render_with(self.scene, &self.certified, opts, &p, false, img)
+        self.render_any(opts, img)
     }
 
     /// [`render_into_f32`] of the prepared scene.
     pub fn render_into_f32(&self, opts: &FastOptions, img: &mut ImageF32) -> Result<(), FastError> {
+        self.render_any(opts, img)
+    }
+
+    fn render_any<I: render::FastImage>(
+        &self,
+        opts: &FastOptions,
+        img: &mut I,
+    ) -> Result<(), FastError> {
         let p = plan::plan_to_render(self.scene, opts);
-        render::render_with(self.scene, &self.certified, opts, &p, false, img)
+        let (solids, clusters) = (&self.certified, &self.clusters);
+        render::render_with(self.scene, solids, clusters, opts, &p, false, img)
     }
 }
 
@@ -247,6 +281,6 @@ pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, Fa
     s.render.samples_per_pixel = 1;
     let p = plan::plan_to_render(&s, opts);
     let mut img = Image::new(0, 0, [0.0; 4]);
-    render::render_with(&s, &[], opts, &p, true, &mut img)?;
+    render::render_with(&s, &[], &[], opts, &p, true, &mut img)?;
     Ok(img.pixels.iter().map(|p| p[3] as u32).collect())
 }

@@ -44,6 +44,10 @@ pub struct BackFaces {
     pub skipped: bool,
     /// "skipped: ..." or "drawn: ..." with the reason.
     pub why: String,
+    /// The object's clusters of [`super::cluster::CLUSTER`] triangles with a summary, and how
+    /// many of them this frame skips whole, before the source pass and setup.
+    pub clusters: usize,
+    pub clusters_skipped: usize,
 }
 
 /// The plan for `scene` under `opts`, with the triangles counted per shading mode.

@@ -7,6 +7,7 @@
 
 use super::bin::{bin, tiles};
 use super::bsp::{Fragment, painter_order};
+use super::cluster::{CLUSTER, Cluster, ClusterCamera, skipped};
 use super::kernels::{KernelId, MaterialF, Shader, shade};
 use super::plan::Plan;
 use super::raster::{Chunk, Frame, OutPixel, SourceTri, TILE, TileBuf, TileOut, tile_row};
@@ -32,7 +33,7 @@ pub const CHUNK: usize = 4096;
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
 type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
-type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Shading, bool, &[bool]) -> (f64, bool);
+type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Shading, bool, &[bool], u64) -> (f64, bool);
 type ShadeFn = fn(&Scene, &Shader, &mut [SourceTri], Option<&[u64]>);
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair: the tiles and the vertex and
@@ -139,7 +140,9 @@ fn flush<const S: u8, const R: bool, const A: bool>(
 /// as the scene's triangles are read only here; and whether any triangle here is flat or
 /// Gouraud (shaded at its vertices).
 /// `hidden[o]`: the back faces of object `o` are never visible in this frame (empty: none are
-/// known to be; see [`super::solid`]).
+/// known to be; see [`super::solid`]). `skip`: bit b set for a cluster of [`CLUSTER`] triangles
+/// (`first + 64 b ..`) that setup would drop whole ([`super::cluster`]): its slots are left as
+/// they are, unread by setup, and its vertices are within range (checked by the cluster test).
 #[inline(always)]
 fn prepare(
     scene: &Scene,
@@ -148,13 +151,18 @@ fn prepare(
     override_mode: Shading,
     has_override: bool,
     hidden: &[bool],
+    skip: u64,
 ) -> (f64, bool) {
     let eye = scene.camera.eye;
     let mut far = 0.0f64;
     // Whether any triangle here is shaded at its vertices (flat or Gouraud): only then does the
     // second pass below run.
     let mut vertex_shaded = false;
-    for (o, t) in out.iter_mut().zip(&scene.triangles[first..]) {
+    let slots = out.iter_mut().zip(&scene.triangles[first..]).enumerate();
+    for (i, (o, t)) in slots {
+        if skip >> (i / CLUSTER) & 1 != 0 {
+            continue;
+        }
         // Face normal from world positions in f64 (differences are translation-exact enough:
         // |P| 1e5 gives 1e-11 absolute), narrowed once.
         let face = t.face_normal().map_or([0.0; 3], f3);
@@ -261,33 +269,40 @@ fn prepare_fn(isa: Isa) -> SourcesFn {
         o: Shading,
         has_o: bool,
         hidden: &[bool],
+        skip: u64,
     ) -> (f64, bool) {
-        prepare(sc, first, out, o, has_o, hidden)
+        prepare(sc, first, out, o, has_o, hidden, skip)
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
-        Isa::Avx2 => |sc, i, out, o, h, c| unsafe { avx2(sc, i, out, o, h, c) },
+        Isa::Avx2 => |sc, i, out, o, h, c, k| unsafe { avx2(sc, i, out, o, h, c, k) },
         _ => prepare,
     }
 }
 
-type SetupFn = fn(&View, &[SourceTri], usize, usize, usize, &mut Chunk);
+type SetupFn = fn(&View, &[SourceTri], usize, u64, usize, usize, &mut Chunk);
 
 /// Setup and binning of `sources`, the source triangles `first..first + sources.len()`
-/// (z-buffer order: the scene's), into `chunk` (its vectors reused).
+/// (z-buffer order: the scene's), into `chunk` (its vectors reused), without the clusters of
+/// [`CLUSTER`] triangles marked in `skip` (bit b: `64 b ..`; see [`prepare`]).
 #[inline(always)]
 fn setup_chunk<const AVX: bool>(
     view: &View,
     sources: &[SourceTri],
     first: usize,
+    skip: u64,
     tx: usize,
     ty: usize,
     chunk: &mut Chunk,
 ) {
+    const _: () = assert!(CLUSTER.is_multiple_of(BATCH));
     let tris = &mut chunk.tris;
     tris.clear();
     for (b, batch) in sources.chunks(BATCH).enumerate() {
+        if skip >> (b * BATCH / CLUSTER) & 1 != 0 {
+            continue;
+        }
         setup_batch::<AVX>(view, batch, first + b * BATCH, tris);
     }
     bin(chunk, tx, ty)
@@ -298,13 +313,13 @@ fn setup_chunk<const AVX: bool>(
 fn setup_fn(isa: Isa) -> SetupFn {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn avx2(v: &View, s: &[SourceTri], first: usize, tx: usize, ty: usize, c: &mut Chunk) {
-        setup_chunk::<true>(v, s, first, tx, ty, c)
+    fn avx2(v: &View, s: &[SourceTri], at: usize, k: u64, tx: usize, ty: usize, c: &mut Chunk) {
+        setup_chunk::<true>(v, s, at, k, tx, ty, c)
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
-        Isa::Avx2 => |v, s, first, tx, ty, c| unsafe { avx2(v, s, first, tx, ty, c) },
+        Isa::Avx2 => |v, s, at, k, tx, ty, c| unsafe { avx2(v, s, at, k, tx, ty, c) },
         _ => setup_chunk::<false>,
     }
 }
@@ -355,10 +370,12 @@ impl FastImage for ImageF32 {
 }
 
 /// Renders with the given plan (see [`super::render`]); `solids`: the certificates of
-/// [`super::Prepared`], one per object (empty: none).
+/// [`super::Prepared`], one per object (empty: none); `clusters`: its cluster summaries, one per
+/// [`CLUSTER`] triangles (empty: none).
 pub(crate) fn render_with<I: FastImage>(
     scene: &Scene,
     solids: &[Option<Solid>],
+    clusters: &[Option<Cluster>],
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
@@ -399,8 +416,8 @@ pub(crate) fn render_with<I: FastImage>(
             .num_threads(n.max(1))
             .build()
             .map_err(|e| FastError::Threads(e.to_string()))?
-            .install(|| render_inner(scene, solids, opts, plan, count, &mut *img)),
-        None => render_inner(scene, solids, opts, plan, count, img),
+            .install(|| render_inner(scene, solids, clusters, opts, plan, count, &mut *img)),
+        None => render_inner(scene, solids, clusters, opts, plan, count, img),
     }
     .map_err(|verts| out_of_range(verts.max(lights_far)))?;
     if let Some(i) = bad {
@@ -421,6 +438,7 @@ pub(crate) fn render_with<I: FastImage>(
 fn render_inner<I: FastImage>(
     scene: &Scene,
     solids: &[Option<Solid>],
+    clusters: &[Option<Cluster>],
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
@@ -467,9 +485,18 @@ fn render_inner<I: FastImage>(
     } else {
         Vec::new()
     };
+    // Among those objects, the clusters whose every triangle setup would drop (per chunk).
+    let skip: Vec<u64> = if hidden.contains(&true) && !clusters.is_empty() && !opts.keep_clusters {
+        let cam = ClusterCamera::new(&scene.camera, &view);
+        skipped(clusters, &hidden, &cam, n.div_ceil(CHUNK))
+    } else {
+        Vec::new()
+    };
+    let skip_of = |c: usize| skip.get(c).copied().unwrap_or(0);
     let sources_fn = prepare_fn(plan.isa);
-    let prep =
-        |c: usize, out: &mut [SourceTri]| sources_fn(scene, c * CHUNK, out, ov, has_ov, &hidden);
+    let prep = |c: usize, out: &mut [SourceTri]| {
+        sources_fn(scene, c * CHUNK, out, ov, has_ov, &hidden, skip_of(c))
+    };
     let far = if zbuffer {
         let zchunks = &mut scratch.chunks;
         zchunks.truncate(n.div_ceil(CHUNK));
@@ -482,7 +509,7 @@ fn render_inner<I: FastImage>(
                 let (far, vertex_shaded) = prep(c, out);
                 // Out of range: no setup (the frame ends with the error).
                 if far <= MAX_RELATIVE_COORD {
-                    setup(&view, out, c * CHUNK, tx, ty, chunk);
+                    setup(&view, out, c * CHUNK, skip_of(c), tx, ty, chunk);
                     // Colours only for the triangles setup kept.
                     if vertex_shaded {
                         let mut drawn = [0u64; CHUNK / 64];

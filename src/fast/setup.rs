@@ -46,6 +46,19 @@ pub const GUARD_PX: f64 = (1u64 << 21) as f64;
 /// f32 values on the same side of every plane as the exact ones.
 pub const BALL_SLACK_REL: f64 = 1e-5;
 
+/// Whether `c` is a perspective camera, and its clip scales in f64: clip x = sx * view x, clip
+/// y = sy * view y (divided by the depth in perspective).
+pub fn projection_scales(c: &Camera) -> (bool, f64, f64) {
+    let aspect = c.width as f64 / c.height as f64;
+    match c.projection {
+        Projection::Perspective { fov_y_deg } => {
+            let t = (fov_y_deg.to_radians() / 2.0).tan();
+            (true, 1.0 / (t * aspect), 1.0 / t)
+        }
+        Projection::Orthographic { height } => (false, 2.0 / (height * aspect), 2.0 / height),
+    }
+}
+
 /// The camera as the fast path uses it: rotation into view space (camera-relative, so no
 /// translation), projection scales, clip distances, virtual raster size.
 #[derive(Debug, Clone, Copy)]
@@ -78,14 +91,7 @@ impl View {
         let u = r.cross(f);
         let b = -f;
         let row = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-        let aspect = c.width as f64 / c.height as f64;
-        let (perspective, sx, sy) = match c.projection {
-            Projection::Perspective { fov_y_deg } => {
-                let t = (fov_y_deg.to_radians() / 2.0).tan();
-                (true, 1.0 / (t * aspect), 1.0 / t)
-            }
-            Projection::Orthographic { height } => (false, 2.0 / (height * aspect), 2.0 / height),
-        };
+        let (perspective, sx, sy) = projection_scales(c);
         let wv = c.width as f64 * k as f64;
         let hv = c.height as f64 * k as f64;
         View {
