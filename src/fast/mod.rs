@@ -18,6 +18,8 @@
 //! - [`bsp`]: the fast path's own BSP order for painter's drawing.
 //! - [`solid`]: objects whose back faces no sample can show (closed, star-shaped, seen from
 //!   outside), found once per scene by [`Prepared`]; their back faces are dropped in setup.
+//! - [`cluster`]: runs of 64 triangles of such objects that setup would drop whole, proven from a
+//!   per-scene summary and skipped before the source pass reads them.
 //! - [`simd`]: the 8-lane types, compiled for AVX2+FMA (chosen at run time) and a portable
 //!   fallback, which give the same bits.
 //!
