@@ -4,7 +4,8 @@
 //! - the same into a reused image (`render_into`: no fresh 32 MiB of page faults per frame);
 //! - Phong into a fresh and a reused f32 image (`render_into_f32`: half the bytes);
 //! - each mode into a reused image from a `fast::Prepared` scene (the sphere certified closed and
-//!   star-shaped, so its hidden back faces are skipped), and the preparation itself;
+//!   star-shaped, so its hidden back faces are skipped), also with every back face set up rather
+//!   than whole clusters of them skipped (`keep_clusters`), and the preparation itself;
 //! - one thread vs all threads;
 //! - a 5,120-triangle sphere at 1024 x 1024;
 //! - fast vs reference on the 5,120-triangle sphere at 256 x 256 (the reference is slow at 1024);
@@ -59,6 +60,14 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("ico81920_1024_{name}_reused_image_prepared"), |b| {
             b.iter(|| prepared.render_into(&spec, black_box(&mut img)).unwrap())
         });
+        let keep = FastOptions {
+            keep_clusters: true,
+            ..Default::default()
+        };
+        g.bench_function(
+            format!("ico81920_1024_{name}_reused_image_prepared_keep_clusters"),
+            |b| b.iter(|| prepared.render_into(&keep, black_box(&mut img)).unwrap()),
+        );
     }
     let s = sphere_scene(6, 1024, Shading::Phong);
     g.bench_function("ico81920_prepare", |b| {
