@@ -147,8 +147,9 @@ pub fn render_into_f32(
 ///
 /// Its images have the same coverage as [`render()`]'s and the same colours except, rarely, at
 /// samples on a silhouette edge, where rounding decided between a front and a back face at equal
-/// depth (see [`solid`]). Preparing the 81,920-triangle sphere takes about 30 ms, two or three
-/// of its frames (`cargo bench --bench fast -- prepare`).
+/// depth (see [`solid`]). Whole clusters of back faces are skipped before setup reads them
+/// ([`cluster`]), with no change to the image. Preparing the 81,920-triangle sphere takes
+/// 30-55 ms, two or three of its frames (`cargo bench --bench fast -- prepare`).
 #[derive(Debug, Clone)]
 pub struct Prepared<'a> {
     scene: &'a Scene,
