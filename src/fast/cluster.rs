@@ -68,8 +68,9 @@ pub const CLUSTER: usize = 64;
 /// Factor by which the exact area must exceed the bound on what snapping and rounding can take
 /// from it. The bound of the module documentation is first order in u (the neglected terms are
 /// u^2 rho^2 relative, below 1e-12 for any rho a frame accepts) and the test is evaluated in f64
-/// (relative error ~1e-15 per operation, a few dozen operations): 2 covers both by far, and
-/// costs only the clusters within a fraction of a degree more of the silhouette.
+/// (relative error ~1e-15 per operation, a few dozen operations): 2 covers both by far. It costs
+/// few clusters: on the peer benchmark's sphere 684 of 1,280 are skipped, against 716 with a
+/// factor of 1 (`fast_frame -- 1 phong reused peer`, measured with the factor changed).
 pub const SAFETY: f64 = 2.0;
 
 /// f32's unit roundoff.
@@ -110,6 +111,7 @@ impl Cluster {
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         let mut sum = DVec3::ZERO;
         let (mut kappa1, mut kappa2) = (0.0f64, 0.0f64);
+        let mut normals = Vec::with_capacity(tris.len());
         for t in tris {
             let n = t.cross();
             let len = n.length();
@@ -120,6 +122,7 @@ impl Cluster {
                 lo = lo.min(p);
                 hi = hi.max(p);
             }
+            normals.push(n / len);
             sum += n / len;
             let e = (t.p[1] - t.p[0]).length() + (t.p[2] - t.p[0]).length();
             kappa1 = kappa1.max(e / len);
@@ -127,14 +130,12 @@ impl Cluster {
         }
         let center = (lo + hi) * 0.5;
         let axis = sum.try_normalize()?;
-        let mut radius = 0.0f64;
-        let mut cos_a = 1.0f64;
-        for t in tris {
-            for p in t.p {
-                radius = radius.max((p - center).length());
-            }
-            cos_a = cos_a.min(axis.dot(t.cross().normalize()));
-        }
+        let radius = tris
+            .iter()
+            .flat_map(|t| t.p)
+            .map(|p| (p - center).length())
+            .fold(0.0f64, f64::max);
+        let cos_a = normals.iter().map(|&n| axis.dot(n)).fold(1.0f64, f64::min);
         let cos_a = cos_a - WIDEN;
         if !(cos_a > 0.0 && center.is_finite() && radius.is_finite()) {
             return None;
@@ -198,8 +199,9 @@ impl Cluster {
     }
 }
 
-/// The f64 steps of setup after the f32 clip coordinates, bounded generously (they add below
-/// 2^-30 pixel at the guard band's 2^21 pixels).
+/// The f64 steps of setup after the f32 clip coordinates, bounded generously: a few roundings of
+/// 2^-53 relative to raster values below 2^22 virtual pixels (the guard band's 2^21 plus the
+/// image), under 2^-28 pixel in all.
 const EXTRA_PX: f64 = 1.0 / (1u64 << 20) as f64;
 
 /// The camera as [`Cluster::skippable`] uses it, in f64 from the scene's camera.
@@ -309,8 +311,8 @@ mod tests {
     }
 
     /// 64 back-facing triangles around `center`, their normals within a cone whose axis is
-    /// `grazing` radians from edge-on to the view ray. Hard ones: the cone within a degree or so
-    /// of edge-on, triangles down to a thousandth of a pixel and a thousandth as thin as they are
+    /// `grazing` radians from edge-on to the view ray. Hard ones: the axis 0.06 to 6 degrees
+    /// from edge-on, triangles down to a thousandth of a pixel and a thousandth as thin as they are
     /// long; the others: the size of a dense mesh's triangles, up to 70 degrees from edge-on.
     fn cluster(rng: &mut Rng, hard: bool, center: DVec3, eye_dir: DVec3, px: f64) -> Vec<Triangle> {
         let side = eye_dir.any_orthonormal_vector();

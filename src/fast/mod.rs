@@ -205,14 +205,21 @@ impl<'a> Prepared<'a> {
     pub fn plan(&self, opts: &FastOptions) -> Plan {
         let mut p = plan(self.scene, opts);
         let skipped = self.hidden_back_faces(opts);
+        // Counted from the frame's own decision (`cluster::skipped`), per object.
         let (mut clusters, mut clusters_skipped) =
             (vec![0; self.solids.len()], vec![0; self.solids.len()]);
         let view = setup::View::new(&self.scene.camera, p.k);
         let cam = cluster::ClusterCamera::new(&self.scene.camera, &view);
-        for c in self.clusters.iter().flatten() {
-            clusters[c.object] += 1;
-            if skipped[c.object] && !opts.keep_clusters && c.skippable(&cam) {
-                clusters_skipped[c.object] += 1;
+        let chunks = self.scene.triangles.len().div_ceil(render::CHUNK);
+        let mask = if opts.keep_clusters {
+            vec![0; chunks]
+        } else {
+            cluster::skipped(&self.clusters, &skipped, &cam, chunks)
+        };
+        for (i, c) in self.clusters.iter().enumerate() {
+            if let Some(c) = c {
+                clusters[c.object] += 1;
+                clusters_skipped[c.object] += (mask[i / 64] >> (i % 64) & 1) as usize;
             }
         }
         p.back_faces = self
