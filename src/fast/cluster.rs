@@ -47,8 +47,8 @@
 //!    (under 5 u |D| each: u for the input, u for the rows, 3 u for the products and sums); the
 //!    clip x is one more product with a rounded scale (7 u sx |D| in all); dividing by the depth
 //!    d (itself within 5 u |D|) gives |x/w - exact| <= sx u rho (7 + 5 rho) to first order. In
-//!    virtual pixels, E <= max(Fx, Fy) u rho (7 + 5 rho); the f64 steps after it add below 2^-30
-//!    pixel, and E is taken 1.01 times larger plus 2^-20 pixel.
+//!    virtual pixels, E <= max(Fx, Fy) u rho (7 + 5 rho); the f64 steps after it add below 2^-28
+//!    pixel (`EXTRA_PX`), and E is taken 1.01 times larger plus 2^-20 pixel.
 //!
 //! A cluster is skipped when Fx Fy mu / Zmax^2 > [`SAFETY`] (2 delta (Fx + Fy)(1 + rho) kappa1 /
 //! Zmin + 8 delta^2 kappa2), with kappa1 the cluster's largest (|e1| + |e2|) / |N| and kappa2 its
@@ -122,8 +122,9 @@ impl Cluster {
                 lo = lo.min(p);
                 hi = hi.max(p);
             }
-            normals.push(n / len);
-            sum += n / len;
+            let unit = n / len;
+            normals.push(unit);
+            sum += unit;
             let e = (t.p[1] - t.p[0]).length() + (t.p[2] - t.p[0]).length();
             kappa1 = kappa1.max(e / len);
             kappa2 = kappa2.max(1.0 / len);
