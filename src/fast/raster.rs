@@ -878,6 +878,7 @@ struct Rows8 {
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[inline]
 unsafe fn rows_avx2<const ORDERED: bool>(r: &Rows8, buf: &mut TileBuf) {
     use std::arch::x86_64::*;
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
@@ -923,8 +924,11 @@ unsafe fn rows_avx2<const ORDERED: bool>(r: &Rows8, buf: &mut TileBuf) {
             }
             let pass = _mm256_and_si256(cov, nearer);
             let d = _mm256_blendv_ps(old, key, _mm256_castsi256_ps(pass));
-            // SAFETY: as for the load.
-            unsafe { _mm256_storeu_ps(held, d) };
+            // Through `opaque`, as in `write_row`: LLVM had folded this load-blend-store into a
+            // masked store (`vmaskmovps`), microcoded on AMD Zen; the instruction after it took
+            // 31% of this function's samples in `perf annotate`.
+            // SAFETY: as for the load (`opaque` returns `held` unchanged).
+            unsafe { _mm256_storeu_ps(opaque(held), d) };
             pass
         } else {
             cov
@@ -1341,8 +1345,19 @@ fn store(v: &mut [f32], at: usize, m: M8, x: F8) {
 #[inline(always)]
 fn write_row<T: Copy>(dst: &mut [T], src: [T; LANES]) {
     assert_eq!(dst.len(), LANES);
+    let p = opaque(dst.as_mut_ptr());
+    // SAFETY: `p` is `dst.as_mut_ptr()` (`opaque` returns it unchanged) and `dst` holds
+    // exactly LANES elements of T, borrowed mutably for this call.
+    unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), p, LANES) }
+}
+
+/// `p` unchanged, through an empty `asm!` that the optimiser cannot see into: a store through
+/// the result is not known to be a store to the address just loaded from, so LLVM cannot fold
+/// a load-blend-store into a masked store ([`write_row`]).
+#[inline(always)]
+fn opaque<T>(p: *mut T) -> *mut T {
     #[allow(unused_mut)]
-    let mut p = dst.as_mut_ptr();
+    let mut p = p;
     #[cfg(target_arch = "x86_64")]
     // The asm reads and writes no memory: the pointer only passes through a register.
     #[allow(clippy::pointers_in_nomem_asm_block)]
@@ -1350,7 +1365,5 @@ fn write_row<T: Copy>(dst: &mut [T], src: [T; LANES]) {
     unsafe {
         std::arch::asm!("/* {0} */", inout(reg) p, options(pure, nomem, nostack, preserves_flags));
     }
-    // SAFETY: `p` is `dst.as_mut_ptr()` (the asm above returns it unchanged) and `dst` holds
-    // exactly LANES elements of T, borrowed mutably for this call.
-    unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), p, LANES) }
+    p
 }
