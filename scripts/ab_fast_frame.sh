@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # A/B timing of two builds of `examples/fast_frame` on this noisy machine: runs OLD and NEW
-# alternately REPS times (15 frames each) and prints each one's median and the median of the
-# per-pair ratios OLD / NEW (> 1: NEW is faster). Extra arguments go to the example after the
-# frame count, e.g. `phong`, `flat reused`, `phong fresh peer`.
+# alternately REPS times (15 frames each) and prints each one's median and fastest run, the
+# median of the per-pair ratios OLD / NEW and the ratio of the fastest runs (> 1: NEW is faster).
+# Extra arguments go to the example after the frame count, e.g. `phong`, `flat reused`,
+# `phong fresh peer`; RAYON_NUM_THREADS=1 in the environment times one thread.
 #
 #   cargo build --release --example fast_frame && cp target/release/examples/fast_frame /tmp/new
 #   scripts/ab_fast_frame.sh /tmp/old /tmp/new 5 phong
@@ -20,5 +21,6 @@ for _ in $(seq "$reps"); do
 done | python3 -c '
 import statistics as s, sys
 r = [tuple(map(float, l.split())) for l in sys.stdin]
-print("old %.2f ms, new %.2f ms, median ratio old/new %.3f" % (
-    s.median(a for a, _ in r), s.median(b for _, b in r), s.median(a / b for a, b in r)))'
+a, b = [x for x, _ in r], [y for _, y in r]
+print("old %.2f ms (fastest %.2f), new %.2f ms (fastest %.2f), median ratio old/new %.3f, fastest %.3f" % (
+    s.median(a), min(a), s.median(b), min(b), s.median(x / y for x, y in r), min(a) / min(b)))'
