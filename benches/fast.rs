@@ -10,7 +10,8 @@
 //! - a 5,120-triangle sphere at 1024 x 1024;
 //! - fast vs reference on the 5,120-triangle sphere at 256 x 256 (the reference is slow at 1024);
 //! - memory bandwidth: writing and copying a 32 MiB buffer (the f64 RGBA framebuffer size), the
-//!   machine's limit for producing the output image.
+//!   machine's limit for producing the output image; also written as the tiles write it, on
+//!   every thread with streaming stores (`membw_stream_write_32MiB_all_threads`).
 //!
 //! The peer (pyrender on llvmpipe) is timed by `scripts/bench_pyrender.py` on the same scene.
 
@@ -130,6 +131,14 @@ fn bench(c: &mut Criterion) {
             black_box(&dst);
         })
     });
+    // The same bytes as the tiles write them: every thread, streaming stores. This is the
+    // tighter of the two write limits (no read for ownership, both cores' store paths).
+    g.bench_function("membw_stream_write_32MiB_all_threads", |b| {
+        b.iter(|| {
+            stream_fill(&mut dst, black_box(0.5));
+            black_box(&dst);
+        })
+    });
     g.bench_function("membw_copy_32MiB", |b| {
         b.iter(|| {
             dst.copy_from_slice(black_box(&src));
@@ -144,6 +153,30 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+/// Fills `v` with `x` on all threads, with streaming (non-temporal) stores on x86-64, as the
+/// fast path's tiles write their pixels (`raster::write_pixels`).
+fn stream_fill(v: &mut [f64], x: f64) {
+    use rayon::prelude::*;
+    v.par_chunks_mut(1 << 16).for_each(|c| {
+        #[cfg(target_arch = "x86_64")]
+        if (c.as_ptr() as usize).is_multiple_of(16) {
+            use std::arch::x86_64::{_mm_set1_pd, _mm_sfence, _mm_stream_pd};
+            let (pairs, rest) = c.split_at_mut(c.len() & !1);
+            // SAFETY: SSE2 is baseline on x86-64; each store writes two f64 of `pairs` at a
+            // 16-byte aligned address (the chunk's start is aligned and the step is 16 bytes).
+            unsafe {
+                for p in pairs.chunks_exact_mut(2) {
+                    _mm_stream_pd(p.as_mut_ptr(), _mm_set1_pd(x));
+                }
+                _mm_sfence();
+            }
+            rest.fill(x);
+            return;
+        }
+        c.fill(x);
+    });
 }
 
 criterion_group! {
