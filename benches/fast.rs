@@ -133,12 +133,18 @@ fn bench(c: &mut Criterion) {
     });
     // The same bytes as the tiles write them: every thread, streaming stores. This is the
     // tighter of the two write limits (no read for ownership, both cores' store paths).
+    dst.fill(0.0);
     g.bench_function("membw_stream_write_32MiB_all_threads", |b| {
         b.iter(|| {
             stream_fill(&mut dst, black_box(0.5));
             black_box(&dst);
         })
     });
+    // The figure is of a whole write only if every element was written.
+    assert!(
+        dst.iter().all(|&v| v == 0.5),
+        "stream_fill left elements unwritten"
+    );
     g.bench_function("membw_copy_32MiB", |b| {
         b.iter(|| {
             dst.copy_from_slice(black_box(&src));
