@@ -14,6 +14,9 @@
 //! - `prepared` (default): frames of a [`fast::Prepared`] scene (prepared once, before the timed
 //!   frames, as a GPU renderer uploads its meshes once: the sphere's back faces are skipped);
 //!   `plain`: `fast::render_into` and friends on the scene itself (every back face drawn).
+//! - `FAST_FRAME_LEVELS=N` in the environment: an icosphere of 20 x 4^N triangles (default 6:
+//!   81,920) over the same pixels, to split a frame into what grows with the triangle count and
+//!   what does not.
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
@@ -35,14 +38,22 @@ fn main() {
     let peer = args.next().as_deref() == Some("peer");
     let f32_image = args.next().as_deref() == Some("f32");
     let plain = args.next().as_deref() == Some("plain");
+    // Subdivision levels of the icosphere: 20 x 4^levels triangles over the same pixels.
+    let levels: u32 = match std::env::var("FAST_FRAME_LEVELS") {
+        Ok(v) => v
+            .parse()
+            .expect("FAST_FRAME_LEVELS: a whole number of subdivision levels"),
+        Err(_) => 6,
+    };
     let s = if peer {
         let dir = tempfile::tempdir().expect("temporary directory");
         let mode = format!("{sh:?}").to_lowercase();
-        let path = phong_oracle::bench::scenes::write_icosphere_scene(dir.path(), 6, 1024, &mode)
-            .expect("write the scene");
+        let path =
+            phong_oracle::bench::scenes::write_icosphere_scene(dir.path(), levels, 1024, &mode)
+                .expect("write the scene");
         phong_oracle::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
     } else {
-        fast_support::sphere_scene(6, 1024, sh)
+        fast_support::sphere_scene(levels, 1024, sh)
     };
     let opts = FastOptions::default();
     let t = Instant::now();
@@ -81,10 +92,11 @@ fn main() {
     }
     let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
     println!(
-        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} {} image, {} scene, {})",
+        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} {} image, {} scene, {} triangles, {})",
         if fresh { "fresh" } else { "reused" },
         if f32_image { "f32" } else { "f64" },
         if peer { "peer" } else { "our" },
+        s.objects.iter().map(|o| o.triangles.len()).sum::<usize>(),
         if plain {
             "plain".to_string()
         } else {
