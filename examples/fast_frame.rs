@@ -96,7 +96,7 @@ fn main() {
         if fresh { "fresh" } else { "reused" },
         if f32_image { "f32" } else { "f64" },
         if peer { "peer" } else { "our" },
-        s.objects.iter().map(|o| o.triangles.len()).sum::<usize>(),
+        s.triangles.len(),
         if plain {
             "plain".to_string()
         } else {
