@@ -118,10 +118,20 @@ pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
 
 // ---- fast path --------------------------------------------------------------------------------
 
-/// Relative error of the fast path's vectorised `max(0, x)^n = exp2(n log2 x)` (`fast::simd`), as
-/// a function of y = n log2 x, in units of U32.
+/// Relative error of the fast path's vectorised `max(0, x)^n` (`fast::simd::Fx::clamped_pow`),
+/// as a function of y = n log2 x and of n (the exponent as the kernels hold it, in f32).
 ///
-/// Derivation. log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
+/// Derivation, integer n up to `fast::simd::INT_POW_MAX` (repeated squaring). Any chain of
+/// multiplications that forms x^n from x (here floor(log2 n) squarings and popcount(n) products)
+/// rounds so that the computed value is x^n times a product of factors (1 + d_i)^(k_i), |d_i| <=
+/// u, with sum k_i = n - 1 (Higham, Accuracy and Stability of Numerical Algorithms, section 3.1:
+/// each rounding's factor is raised to the power with which its result enters x^n): relative
+/// error at most gamma(n - 1) = (n - 1) u / (1 - (n - 1) u), taken as 2 (n - 1) u. It is 0 for n =
+/// 0 and 1 (1 and 1 x are exact). Products that underflow into the subnormals lose relative
+/// accuracy, but each rounds by at most 2^-150 absolutely and every factor is at most 1, so at
+/// most 15 of them (n <= 128) add 15 2^-150, inside the 2^-125 of [`fast_pow_abs`].
+///
+/// Derivation, any other n (exp2(n log2 x)). log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
 /// round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the factor log2(e) 3u:
 /// 8u relative on log2 m, whose magnitude is <= |log2 x|; adding the exponent rounds once more:
 /// |d log2 x| <= 9u |log2 x| + 1.1e-9 (series truncation t^11 / 11 with |t| <= 0.1716, times
@@ -131,7 +141,10 @@ pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
 /// ln 2 dy in 2^y. Total: 10u + ln 2 (10u |y| + 1.1e-9 n), doubled for second-order terms and
 /// margin.
 pub fn fast_pow_rel(y_abs: f64, n: f64) -> f64 {
-    2.0 * (10.0 * U32 + std::f64::consts::LN_2 * (10.0 * U32 * y_abs + 1.1e-9 * n))
+    match crate::fast::simd::int_exponent(n as f32) {
+        Some(k) => 2.0 * k.saturating_sub(1) as f64 * U32,
+        None => 2.0 * (10.0 * U32 + std::f64::consts::LN_2 * (10.0 * U32 * y_abs + 1.1e-9 * n)),
+    }
 }
 
 /// Absolute error bound of the fast `max(0, x)^n` for an exact value `want` = x^n: the relative

@@ -36,6 +36,15 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// The `--explain` text (stderr) of a fast render of fixture `name`, which must succeed.
+fn explain(name: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.png");
+    let o = render_fast(&fixture(name), &out, &["--explain"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    text(&o.stderr)
+}
+
 #[test]
 fn renders_with_the_fast_renderer_and_explains_the_plan() {
     let dir = tempfile::tempdir().unwrap();
@@ -76,16 +85,31 @@ fn renders_with_the_fast_renderer_and_explains_the_plan() {
     );
 }
 
+/// `--explain` says how each specular exponent is raised (colored_two_lights: n = 40 and 5, both
+/// integers, so by repeated squaring), in text and as `"pow"` in the JSON plan.
+#[test]
+fn explains_how_each_specular_exponent_is_raised() {
+    let e = explain("colored_two_lights.toml");
+    assert!(
+        e.contains("  pow        n = 40 (gold): repeated squaring, 7 multiplication(s)\n             n = 5 (teal): repeated squaring, 4 multiplication(s)\n"),
+        "{e}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.png");
+    let o = render_fast(
+        &fixture("colored_two_lights.toml"),
+        &out,
+        &["--json", "--explain"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["plan"]["pow"].as_array().map(|a| a.len()), Some(2), "{v}");
+}
+
 /// `--explain` names the objects whose hidden back faces are skipped (the icosphere fixture: a
 /// closed sphere seen from outside).
 #[test]
 fn explains_which_back_faces_are_skipped() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("t.png");
-    let scene = fixture("icosphere.toml");
-    let o = render_fast(&scene, &out, &["--explain"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    let e = text(&o.stderr);
+    let e = explain("icosphere.toml");
     assert!(
         e.contains("back faces\n    object 0: skipped: closed and star-shaped"),
         "{e}"

@@ -65,13 +65,15 @@ fn params() -> impl Strategy<Value = Params> {
         any::<bool>(),
         any::<bool>(),
         prop::bool::weighted(0.2),
-        // Biased toward large exponents, where x^n amplifies error the most.
+        // Biased toward large exponents, where x^n amplifies error the most. The integers go by
+        // repeated squaring (127: all seven bits set, the longest chain), the rest by exp2.
         prop_oneof![
             Just(1.0),
             Just(2.0),
             Just(10.0),
             Just(32.0),
             Just(64.0),
+            Just(127.0),
             1.0..100.0f64
         ],
         1usize..=2,

@@ -82,6 +82,7 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
                     "effect": n.effect, "used": n.used, "why": n.why,
                 })).collect::<Vec<_>>(),
                 "kernel": plan.kernel.describe(),
+                "pow": plan.powers,
                 "isa": format!("{:?}", plan.isa),
                 "threads": plan.threads,
                 "tiles": [plan.tiles.0, plan.tiles.1],

@@ -36,6 +36,44 @@ pub struct Plan {
     /// Per object, whether its back faces are skipped ([`super::Prepared::plan`]; empty in a
     /// plan of the scene alone, whose frames draw every back face).
     pub back_faces: Vec<BackFaces>,
+    /// How the kernel raises to each specular exponent ([`pow_methods`]; empty without a
+    /// specular term, and in the plan a frame is rendered with, like `shading_counts`).
+    pub powers: Vec<String>,
+}
+
+/// One line per specular exponent of the materials with a specular colour (grouped by the
+/// exponent as the kernels hold it, in f32): how [`super::simd::Fx::clamped_pow`] computes
+/// `x^n`, repeated squaring (with its multiplication count) or `exp2(n log2 x)`. Empty when the
+/// kernel has no specular term.
+pub fn pow_methods(scene: &Scene, kernel: KernelId) -> Vec<String> {
+    if kernel.spec == 0 {
+        return Vec::new();
+    }
+    let mut groups: Vec<(f32, Vec<&str>)> = Vec::new();
+    for m in scene.materials.iter().filter(|m| m.ks != glam::DVec3::ZERO) {
+        let n = m.n as f32;
+        match groups.iter_mut().find(|(g, _)| g.to_bits() == n.to_bits()) {
+            Some((_, names)) => names.push(&m.name),
+            None => groups.push((n, vec![&m.name])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(n, names)| {
+            let how = match super::simd::int_exponent(n) {
+                Some(e) => {
+                    let squarings = (u32::BITS - e.leading_zeros()).saturating_sub(1);
+                    let mults = squarings + e.count_ones();
+                    format!("repeated squaring, {mults} multiplication(s)")
+                }
+                None => format!(
+                    "exp2(n log2 x) (not an integer in 0..={})",
+                    super::simd::INT_POW_MAX
+                ),
+            };
+            format!("n = {n} ({}): {how}", names.join(", "))
+        })
+        .collect()
 }
 
 /// What a frame does with one object's back faces.
@@ -50,9 +88,11 @@ pub struct BackFaces {
     pub clusters_skipped: usize,
 }
 
-/// The plan for `scene` under `opts`, with the triangles counted per shading mode.
+/// The plan for `scene` under `opts`, with the triangles counted per shading mode and the
+/// kernel's way with each specular exponent.
 pub fn plan(scene: &Scene, opts: &FastOptions) -> Plan {
     let mut p = plan_to_render(scene, opts);
+    p.powers = pow_methods(scene, p.kernel);
     p.shading_counts = Some(match opts.shading {
         Some(s) => {
             let mut c = [0; 3];
@@ -108,6 +148,7 @@ pub(crate) fn plan_to_render(scene: &Scene, opts: &FastOptions) -> Plan {
         height: c.height,
         triangles: scene.triangles.len(),
         back_faces: Vec::new(),
+        powers: Vec::new(),
     }
 }
 
@@ -163,6 +204,14 @@ impl fmt::Display for Plan {
                 self.specialised.describe()
             )?;
         }
+        for (i, p) in self.powers.iter().enumerate() {
+            let head = if i == 0 {
+                "  pow        "
+            } else {
+                "             "
+            };
+            writeln!(f, "{head}{p}")?;
+        }
         let per_pixel = self.shading_counts.map(|c| c[Shading::Phong as usize] > 0);
         if per_pixel == Some(false) {
             writeln!(
@@ -172,5 +221,41 @@ impl fmt::Display for Plan {
         }
         writeln!(f, "  simd       {}", self.isa.name())?;
         write!(f, "  threads    {}", self.threads)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn pow_methods_name_the_squaring_count_or_exp2_per_exponent() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/colored_two_lights.toml");
+        let mut scene = crate::scene::load_scene(&path).unwrap();
+        let kernel = plan_to_render(&scene, &FastOptions::default()).kernel;
+        // n = 40 = 0b101000: five squarings, two products; n = 5 = 0b101: two and two.
+        assert_eq!(
+            pow_methods(&scene, kernel),
+            [
+                "n = 40 (gold): repeated squaring, 7 multiplication(s)",
+                "n = 5 (teal): repeated squaring, 4 multiplication(s)",
+            ]
+        );
+        scene.materials[0].n = 7.5;
+        scene.materials[1].n = 7.5;
+        assert_eq!(
+            pow_methods(&scene, kernel),
+            ["n = 7.5 (gold, teal): exp2(n log2 x) (not an integer in 0..=128)"]
+        );
+        scene.materials[1].ks = glam::DVec3::ZERO;
+        assert_eq!(
+            pow_methods(&scene, kernel).len(),
+            1,
+            "a material without Ks has no pow"
+        );
+        let diffuse_only = KernelId { spec: 0, ..kernel };
+        assert!(pow_methods(&scene, diffuse_only).is_empty());
     }
 }

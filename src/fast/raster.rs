@@ -1054,7 +1054,7 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// attributes are merged on their own (a run meets fewer triangles than a wider one), but its
 /// Phong lanes then wait for the next run with Phong lanes of the same material, and the two are
 /// shaded by one 16-lane kernel call. The kernel is a long chain of dependent operations (two
-/// normalisations, the light's distance and attenuation, log2 and exp2 for pow); two independent
+/// normalisations, the light's distance and attenuation, pow); two independent
 /// chains side by side keep the core busy where one left it waiting (1.05-1.08x a frame on the
 /// peer benchmark). Lane-wise it is the same operations, so the same bits as shading each run
 /// alone. The waiting run is held in locals: kept in an array of waiting runs (a generic count)

@@ -10,8 +10,11 @@
 //! same order (Rust never contracts `a * b + c` into an FMA), so the two paths give bit-identical
 //! images; the tests check this.
 //!
-//! `pow` is not a libm call (which would not vectorise) but `exp2(n log2 x)` with polynomials
-//! accurate to a few f32 ulps; its error bound is derived in `crate::tolerance::fast_pow_rel`.
+//! `pow` is not a libm call (which would not vectorise). An integer exponent up to
+//! [`INT_POW_MAX`] (the common case: course scenes use n = 10, 20, 32, 100) is raised by
+//! repeated squaring, at most 15 multiplications; any other exponent by `exp2(n log2 x)` with
+//! polynomials accurate to a few f32 ulps. Both error bounds are derived in
+//! `crate::tolerance::fast_pow_rel`.
 
 // Lane-wise loops index several arrays in step; that form is what LLVM vectorises cleanly.
 #![allow(clippy::needless_range_loop)]
@@ -19,6 +22,19 @@
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 pub const LANES: usize = 8;
+
+/// The largest exponent that [`Fx::clamped_pow`] raises by repeated squaring. Its relative error
+/// there is at most (n - 1) u (`crate::tolerance::fast_pow_rel`), 127u at this n, against about
+/// 40u for exp2(n log2 x); both are small beside the error x^n inherits from its base, n times
+/// the base's (the exponent's own factor in `crate::tolerance::fast_eval_abs`).
+pub const INT_POW_MAX: u32 = 128;
+
+/// `Some(n)` when [`Fx::clamped_pow`] raises to the exponent `n` by repeated squaring: an
+/// integer in 0..=[`INT_POW_MAX`].
+#[inline(always)]
+pub fn int_exponent(n: f32) -> Option<u32> {
+    (n >= 0.0 && n <= INT_POW_MAX as f32 && n == n.trunc()).then_some(n as u32)
+}
 
 /// N f32 lanes ([`F8`]: eight, one AVX2 register).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -303,12 +319,34 @@ impl<const N: usize> Fx<N> {
     }
 
     /// `max(0, x)^n` with the base capped at 1, 0 for x <= 0 whatever n (SPEC section 4: no
-    /// 0^0 = 1 at the clamp), computed as exp2(n log2 x). Values below 2^-126 flush to 0.
+    /// 0^0 = 1 at the clamp). For an integer n up to [`INT_POW_MAX`] ([`int_exponent`]) by
+    /// repeated squaring; otherwise as exp2(n log2 x), where values below 2^-126 flush to 0.
+    ///
+    /// Squaring takes floor(log2 n) + popcount(n) multiplications where log2 and exp2 take
+    /// about thirty operations and a division: a Phong frame of the peer benchmark (n = 20) took
+    /// 1.05-1.08x less time (benches/README.md, 2026-12-18). The branch is on a per-material
+    /// constant, the same for every lane and call.
     #[inline(always)]
     pub fn clamped_pow(self, n: f32) -> Self {
         let pos = self.gt(Self::ZERO);
         let x = self.min(Self::ONE);
         let x = Self::select(pos, x, Self::ONE);
+        if let Some(mut e) = int_exponent(n) {
+            // Right to left: b runs through x, x^2, x^4, ...; r gathers the powers of n's set
+            // bits. r starts at 1, so its first product is exact.
+            let mut b = x;
+            let mut r = Self::ONE;
+            while e > 0 {
+                if e & 1 != 0 {
+                    r = r * b;
+                }
+                e >>= 1;
+                if e > 0 {
+                    b = b * b;
+                }
+            }
+            return Self::select(pos, r, Self::ZERO);
+        }
         let y = x.log2() * Self::splat(n);
         Self::select(pos, y.exp2(), Self::ZERO)
     }
@@ -507,7 +545,11 @@ mod tests {
         // tolerance::fast_pow_abs's derivation, checked against f64 powf over a grid of bases and
         // exponents (the bound must hold everywhere, and the error must not be zero everywhere).
         let mut worst = 0.0f64;
-        for &n in &[0.0f32, 0.5, 1.0, 2.0, 7.3, 10.0, 50.0, 128.0, 1000.0] {
+        // Integer exponents up to INT_POW_MAX go by squaring (0 to 128 here, 127 with all seven
+        // bits set), the others by exp2 (0.5, 7.3, 20.5, 129, 1000).
+        for &n in &[
+            0.0f32, 0.5, 1.0, 2.0, 7.3, 10.0, 20.0, 20.5, 50.0, 127.0, 128.0, 129.0, 1000.0,
+        ] {
             for k in 0..=2000 {
                 let x = k as f32 / 2000.0;
                 let got = F8::splat(x).clamped_pow(n).lane(0) as f64;
@@ -526,6 +568,40 @@ mod tests {
             }
         }
         assert!(worst > 0.0);
+    }
+
+    #[test]
+    fn integer_exponents_up_to_the_cap_go_by_squaring() {
+        for (n, want) in [
+            (0.0f32, Some(0)),
+            (1.0, Some(1)),
+            (20.0, Some(20)),
+            (128.0, Some(128)),
+            (128.5, None),
+            (129.0, None),
+            (7.3, None),
+            (-1.0, None),
+            (f32::INFINITY, None),
+            (f32::NAN, None),
+        ] {
+            assert_eq!(int_exponent(n), want, "n = {n}");
+        }
+        // The squaring path's exact cases: 1^n = 1, x^0 = 1 and x^1 = x for x in (0, 1], and
+        // 0 for a base <= 0 (SPEC section 4) whatever n, as on the exp2 path.
+        let x = Fx([1.0, 0.37, 0.5, 1e-3, 0.0, -0.2, 2.0, f32::NAN]);
+        assert_eq!(
+            x.clamped_pow(0.0).0,
+            [1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0]
+        );
+        assert_eq!(
+            x.clamped_pow(1.0).0,
+            [1.0, 0.37, 0.5, 1e-3, 0.0, 0.0, 1.0, 0.0]
+        );
+        let p = x.clamped_pow(20.0).0;
+        assert_eq!(
+            [p[0], p[2], p[4], p[5], p[6], p[7]],
+            [1.0, 2f32.powi(-20), 0.0, 0.0, 1.0, 0.0]
+        );
     }
 
     #[test]
