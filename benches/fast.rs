@@ -110,6 +110,18 @@ fn bench(c: &mut Criterion) {
     g.bench_function("ico81920_1024_phong_grey_general_kernel", |b| {
         b.iter(|| black_box(fast::render(&grey, &general).unwrap()))
     });
+    // The prepared Phong frame with n = 32.5 for the sphere's n = 32: pow by exp2(n log2 x)
+    // instead of repeated squaring (`fast::simd::int_exponent`), against
+    // `ico81920_1024_phong_reused_image_prepared`: the integer exponent's speed-up.
+    assert_eq!(fast::simd::int_exponent(s.materials[0].n as f32), Some(32));
+    let mut fractional = s.clone();
+    fractional.materials[0].n = 32.5;
+    assert_eq!(fast::simd::int_exponent(32.5), None);
+    let fractional = fast::Prepared::new(&fractional);
+    let mut img = Image::new(0, 0, [0.0; 4]);
+    g.bench_function("ico81920_1024_phong_reused_image_prepared_exp2_pow", |b| {
+        b.iter(|| fractional.render_into(&spec, black_box(&mut img)).unwrap())
+    });
     let small = sphere_scene(4, 1024, Shading::Phong);
     g.bench_function("ico5120_1024_phong", |b| {
         b.iter(|| black_box(fast::render(&small, &spec).unwrap()))
@@ -133,18 +145,20 @@ fn bench(c: &mut Criterion) {
     });
     // The same bytes as the tiles write them: every thread, streaming stores. This is the
     // tighter of the two write limits (no read for ownership, both cores' store paths).
+    // The figure is of a whole write only if every element is written: checked on one untimed
+    // fill first (here, not after the benchmark, which a name filter may skip).
     dst.fill(0.0);
+    stream_fill(&mut dst, 0.5);
+    assert!(
+        dst.iter().all(|&v| v == 0.5),
+        "stream_fill left elements unwritten"
+    );
     g.bench_function("membw_stream_write_32MiB_all_threads", |b| {
         b.iter(|| {
             stream_fill(&mut dst, black_box(0.5));
             black_box(&dst);
         })
     });
-    // The figure is of a whole write only if every element was written.
-    assert!(
-        dst.iter().all(|&v| v == 0.5),
-        "stream_fill left elements unwritten"
-    );
     g.bench_function("membw_copy_32MiB", |b| {
         b.iter(|| {
             dst.copy_from_slice(black_box(&src));
