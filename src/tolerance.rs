@@ -129,7 +129,7 @@ pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
 /// error at most gamma(n - 1) = (n - 1) u / (1 - (n - 1) u), taken as 2 (n - 1) u. It is 0 for n =
 /// 0 and 1 (1 and 1 x are exact). Products that underflow into the subnormals lose relative
 /// accuracy, but each rounds by at most 2^-150 absolutely and every factor is at most 1, so at
-/// most 15 of them (n <= 128) add 15 2^-150, inside the 2^-125 of [`fast_pow_abs`].
+/// most 13 of them (n = 127; n <= 128) add 13 2^-150, inside the 2^-125 of [`fast_pow_abs`].
 ///
 /// Derivation, any other n (exp2(n log2 x)). log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
 /// round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the factor log2(e) 3u:

@@ -11,8 +11,8 @@
 //! images; the tests check this.
 //!
 //! `pow` is not a libm call (which would not vectorise). An integer exponent up to
-//! [`INT_POW_MAX`] (the common case: course scenes use n = 10, 20, 32, 100) is raised by
-//! repeated squaring, at most 15 multiplications; any other exponent by `exp2(n log2 x)` with
+//! [`INT_POW_MAX`] (the common case: the fixtures use n = 5 to 40) is raised by repeated
+//! squaring, at most 13 multiplications (n = 127); any other exponent by `exp2(n log2 x)` with
 //! polynomials accurate to a few f32 ulps. Both error bounds are derived in
 //! `crate::tolerance::fast_pow_rel`.
 
@@ -323,8 +323,8 @@ impl<const N: usize> Fx<N> {
     /// repeated squaring; otherwise as exp2(n log2 x), where values below 2^-126 flush to 0.
     ///
     /// Squaring takes floor(log2 n) + popcount(n) multiplications where log2 and exp2 take
-    /// about thirty operations and a division: a Phong frame of the peer benchmark (n = 20) took
-    /// 1.05-1.08x less time (benches/README.md, 2026-12-18). The branch is on a per-material
+    /// about thirty operations and a division: Phong frames of the benchmark spheres (n = 20 and
+    /// 32) ran 1.05-1.10x faster (benches/README.md, 2026-12-18). The branch is on a per-material
     /// constant, the same for every lane and call.
     #[inline(always)]
     pub fn clamped_pow(self, n: f32) -> Self {
