@@ -129,16 +129,17 @@ pub const BSP_EDGE_BAND_PROJECTION: f64 = gamma(16, U64);
 /// error at most gamma(n - 1) = (n - 1) u / (1 - (n - 1) u), taken as 2 (n - 1) u. It is 0 for n =
 /// 0 and 1 (1 and 1 x are exact). Products that underflow into the subnormals lose relative
 /// accuracy, but each rounds by at most 2^-150 absolutely and every factor is at most 1, so at
-/// most 13 of them (n = 127; n <= 128) add 13 2^-150, inside the 2^-125 of [`fast_pow_abs`].
+/// most 13 of them (n = 127, `fast::simd::squaring_multiplications`; n <= 128) add 13 2^-150,
+/// inside the 2^-125 of [`fast_pow_abs`].
 ///
-/// Derivation, any other n (exp2(n log2 x)). log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)), m + 1 and the division
-/// round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the factor log2(e) 3u:
-/// 8u relative on log2 m, whose magnitude is <= |log2 x|; adding the exponent rounds once more:
-/// |d log2 x| <= 9u |log2 x| + 1.1e-9 (series truncation t^11 / 11 with |t| <= 0.1716, times
-/// log2 e). y = n log2 x rounds once: |dy| <= 10u |y| + 1.1e-9 n. exp2: y - round(y) is exact,
-/// g = f ln 2 rounds twice, the degree-7 Horner polynomial (7 mul + 7 add, value in [0.7, 1.42])
-/// 8u, truncation 5e-9 < 0.1u, scaling by 2^k exact: 10u. An error dy in y is a relative error
-/// ln 2 dy in 2^y. Total: 10u + ln 2 (10u |y| + 1.1e-9 n), doubled for second-order terms and
+/// Derivation, any other n (exp2(n log2 x)). log2: m - 1 is exact (Sterbenz, m in [2^-1/2, 2^1/2)),
+/// m + 1 and the division round once each (t: 2u), the odd polynomial in t^2 adds 2u, 2 t p and the
+/// factor log2(e) 3u: 8u relative on log2 m, whose magnitude is <= |log2 x|; adding the exponent
+/// rounds once more: |d log2 x| <= 9u |log2 x| + 1.1e-9 (series truncation t^11 / 11 with |t| <=
+/// 0.1716, times log2 e). y = n log2 x rounds once: |dy| <= 10u |y| + 1.1e-9 n. exp2: y - round(y)
+/// is exact, g = f ln 2 rounds twice, the degree-7 Horner polynomial (7 mul + 7 add, value in [0.7,
+/// 1.42]) 8u, truncation 5e-9 < 0.1u, scaling by 2^k exact: 10u. An error dy in y is a relative
+/// error ln 2 dy in 2^y. Total: 10u + ln 2 (10u |y| + 1.1e-9 n), doubled for second-order terms and
 /// margin.
 pub fn fast_pow_rel(y_abs: f64, n: f64) -> f64 {
     match crate::fast::simd::int_exponent(n as f32) {

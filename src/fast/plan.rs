@@ -61,11 +61,10 @@ pub fn pow_methods(scene: &Scene, kernel: KernelId) -> Vec<String> {
         .into_iter()
         .map(|(n, names)| {
             let how = match super::simd::int_exponent(n) {
-                Some(e) => {
-                    let squarings = (u32::BITS - e.leading_zeros()).saturating_sub(1);
-                    let mults = squarings + e.count_ones();
-                    format!("repeated squaring, {mults} multiplication(s)")
-                }
+                Some(e) => format!(
+                    "repeated squaring, {} multiplication(s)",
+                    super::simd::squaring_multiplications(e)
+                ),
                 None => format!(
                     "exp2(n log2 x) (not an integer in 0..={})",
                     super::simd::INT_POW_MAX

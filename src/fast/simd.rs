@@ -36,6 +36,12 @@ pub fn int_exponent(n: f32) -> Option<u32> {
     (n >= 0.0 && n <= INT_POW_MAX as f32 && n == n.trunc()).then_some(n as u32)
 }
 
+/// The multiplications [`Fx::clamped_pow`] performs for the integer exponent `e`: one squaring
+/// per bit after the highest (floor(log2 e)) and one product per set bit (popcount(e)).
+pub fn squaring_multiplications(e: u32) -> u32 {
+    (u32::BITS - e.leading_zeros()).saturating_sub(1) + e.count_ones()
+}
+
 /// N f32 lanes ([`F8`]: eight, one AVX2 register).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
@@ -322,8 +328,9 @@ impl<const N: usize> Fx<N> {
     /// 0^0 = 1 at the clamp). For an integer n up to [`INT_POW_MAX`] ([`int_exponent`]) by
     /// repeated squaring; otherwise as exp2(n log2 x), where values below 2^-126 flush to 0.
     ///
-    /// Squaring takes floor(log2 n) + popcount(n) multiplications where log2 and exp2 take
-    /// about thirty operations and a division: Phong frames of the benchmark spheres (n = 20 and
+    /// Squaring takes floor(log2 n) + popcount(n) multiplications ([`squaring_multiplications`])
+    /// where log2 and exp2 take about fifty lane operations, one of them a division (counted in
+    /// their code below): Phong frames of the benchmark spheres (n = 20 and
     /// 32) ran 1.05-1.10x faster (benches/README.md, 2026-12-18). The branch is on a per-material
     /// constant, the same for every lane and call.
     #[inline(always)]
@@ -597,6 +604,13 @@ mod tests {
             x.clamped_pow(1.0).0,
             [1.0, 0.37, 0.5, 1e-3, 0.0, 0.0, 1.0, 0.0]
         );
+        // The chain's length, as `--explain` reports it and tolerance::fast_pow_rel's subnormal
+        // term counts it: 6 for n = 20 (0b10100), at most 13 up to the cap (n = 127).
+        assert_eq!(squaring_multiplications(20), 6);
+        assert_eq!(squaring_multiplications(0), 0);
+        let longest = (0..=INT_POW_MAX).max_by_key(|&e| squaring_multiplications(e));
+        assert_eq!(longest.map(squaring_multiplications), Some(13));
+        assert_eq!(longest, Some(127));
         let p = x.clamped_pow(20.0).0;
         assert_eq!(
             [p[0], p[2], p[4], p[5], p[6], p[7]],
