@@ -150,11 +150,11 @@ pub struct TileBuf {
     /// Per 8 x 8 block of the tile: the farthest depth key it holds (`-inf` while any sample
     /// of the block is empty).
     hiz: [f32; (TILE / BLOCK) * (TILE / BLOCK)],
-    /// Per entry of `tris`: index into `prepared` of its shading data, or `NONE` until first
-    /// used in the shading phase (a 4-byte reset per triangle and pass instead of a whole
-    /// `Prepared`; flat triangles never need one).
-    prepared_at: Vec<u32>,
-    /// Shading data of the triangles used so far in this pass.
+    /// The back-facing entries of `tris` whose visibility ran (not [`hidden`]) in this pass.
+    ran_back: Vec<u32>,
+    /// Per entry of `tris`: its shading data for this pass, written before the shading phase
+    /// for every triangle that can hold a sample (see [`prepare_all`]); the entries of the
+    /// others are left from earlier tiles and never read. Only grows.
     prepared: Vec<Prepared>,
     /// Set by the shading phase when a colour it computed is not finite (infinite or NaN): only
     /// then does the image write look for the pixel that holds it.
@@ -176,7 +176,7 @@ impl TileBuf {
             front: Vec::new(),
             back: Vec::new(),
             hiz: [f32::NEG_INFINITY; (TILE / BLOCK) * (TILE / BLOCK)],
-            prepared_at: Vec::new(),
+            ran_back: Vec::new(),
             prepared: Vec::new(),
             non_finite: false,
         }
@@ -210,6 +210,22 @@ struct Prepared {
     face: [f32; 3],
     material: u32,
     mode: Shading,
+}
+
+impl Prepared {
+    /// A flat triangle's shading data: its one colour (in `attrs[0][0]`), no planes.
+    fn flat(colour: [f32; 3], face: [f32; 3], material: u32) -> Prepared {
+        Prepared {
+            pc: [0.0; 3],
+            pa: [0.0; 3],
+            pb: [0.0; 3],
+            lane: [F8::ZERO; 3],
+            attrs: [[colour, [0.0; 3], [0.0; 3]], [[0.0; 3]; 3], [[0.0; 3]; 3]],
+            face,
+            material,
+            mode: Shading::Flat,
+        }
+    }
 }
 
 /// Renders one row of tiles (`ty`) into `out` (the image rows of that tile row, full width, in
@@ -295,6 +311,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                     prefetch_source(&sources[t.source as usize]);
                     visibility::<false, AVX>(f, t, j, [x0, y0], [tw, th], s, buf);
                 }
+                buf.ran_back.clear();
                 if !buf.back.is_empty() {
                     far_depths(buf);
                     for n in 0..buf.back.len() {
@@ -304,6 +321,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                         let j = buf.back[n];
                         let t = tri(buf.tris[j as usize]);
                         if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
+                            buf.ran_back.push(j);
                             prefetch_source(&sources[t.source as usize]);
                             visibility::<true, AVX>(f, t, j, [x0, y0], [tw, th], s, buf);
                         }
@@ -325,10 +343,9 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 }
             }
             if !f.count {
-                buf.prepared.clear();
-                buf.prepared_at.clear();
-                buf.prepared_at.resize(buf.tris.len(), NONE);
-                shading::<S, R, A>(f, [x0, y0], [tw, th], s, buf);
+                let ordered = f.depth_test && !f.draw_order;
+                prepare_all(f, [x0, y0], s, ordered, buf);
+                shading::<S, R, A>(f, [tw, th], buf);
             }
             if passes > 1 {
                 let bg = f.background;
@@ -979,9 +996,47 @@ fn samples<const ORDERED: bool>(
     store_u(&mut buf.id, base, pass, ids);
 }
 
+/// Writes `buf.prepared[j]` for every triangle j of the tile that can hold a sample after
+/// visibility: with the front-first z-buffer (`ordered`), the front-facing ones and the
+/// back-facing ones whose visibility ran (`buf.ran_back`); otherwise all. Done before the shading
+/// phase rather than on first use inside it: the lookup of a lazily prepared entry and its
+/// unpredictable first-use branch sat at the head of every (triangle, run) merge. A triangle
+/// whose bounding box touches the tile but that covers none of its samples is prepared for
+/// nothing (11% of the front-facing visits on the peer benchmark's sphere).
+#[inline(always)]
+fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], ordered: bool, buf: &mut TileBuf) {
+    if buf.prepared.len() < buf.tris.len() {
+        let blank = Prepared::flat([0.0; 3], [0.0; 3], 0);
+        buf.prepared.resize(buf.tris.len(), blank);
+    }
+    let chunks = f.chunks;
+    let tri = |(c, i): (u32, u32)| &chunks[c as usize].tris[i as usize];
+    let TileBuf {
+        tris,
+        front,
+        ran_back,
+        prepared,
+        ..
+    } = buf;
+    if ordered {
+        for &j in front.iter().chain(ran_back.iter()) {
+            prepared[j as usize] = prepare(f, tri(tris[j as usize]), org, s);
+        }
+    } else {
+        for (j, &t) in tris.iter().enumerate() {
+            prepared[j] = prepare(f, tri(t), org, s);
+        }
+    }
+}
+
+/// A triangle's shading data for one tile and sample pass ([`Prepared`]); a flat triangle's is
+/// its colour alone ([`Prepared::flat`]).
 #[inline(always)]
 fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared {
     let src = &f.sources[t.source as usize];
+    if t.mode == Shading::Flat {
+        return Prepared::flat(src.colour[0], src.face, src.material);
+    }
     let mut pc = [0.0; 3];
     let mut pa = [0.0; 3];
     let mut pb = [0.0; 3];
@@ -1063,9 +1118,7 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool>(
     f: &Frame,
-    org: [usize; 2],
     size: [usize; 2],
-    s: [usize; 2],
     buf: &mut TileBuf,
 ) {
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
@@ -1101,24 +1154,15 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 let id = ids.0[left_bits.trailing_zeros() as usize];
                 let m = ids.eq(id);
                 left_bits &= !m.bits();
-                let mut at = buf.prepared_at[id as usize];
-                if at == NONE {
-                    let (c, i) = buf.tris[id as usize];
-                    let t = &f.chunks[c as usize].tris[i as usize];
-                    if t.mode == Shading::Flat {
-                        // One colour for the whole triangle: no planes, no attributes.
-                        let src = &f.sources[t.source as usize];
-                        for ch in 0..3 {
-                            colour[ch] = F8::select(m, F8::splat(src.colour[0][ch]), colour[ch]);
-                        }
-                        continue;
-                    }
-                    at = buf.prepared.len() as u32;
-                    buf.prepared.push(prepare(f, t, org, s));
-                    buf.prepared_at[id as usize] = at;
-                }
-                let pr = &buf.prepared[at as usize];
+                let pr = &buf.prepared[id as usize];
                 let [ca, pa, na] = pr.attrs;
+                if pr.mode == Shading::Flat {
+                    // One colour for the whole triangle: no planes, no attributes.
+                    for ch in 0..3 {
+                        colour[ch] = F8::select(m, F8::splat(ca[0][ch]), colour[ch]);
+                    }
+                    continue;
+                }
                 let plane = |i: usize| {
                     F8::splat((pr.pc[i] + pr.pa[i] * bx as f64 + pr.pb[i] * y as f64) as f32)
                         + pr.lane[i]
