@@ -337,12 +337,24 @@ pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageEr
                 .map_err(|e| werr(e.to_string()))?;
         }
         Format::Exr => {
+            use exr::prelude::*;
             let w = img.width as usize;
-            exr::prelude::write_rgba_file(tmp.path(), w, img.height as usize, |x, y| {
+            let channels = SpecificChannels::rgba(|Vec2(x, y): Vec2<usize>| {
                 let p = img.pixels[y * w + x];
                 (p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32)
-            })
-            .map_err(|e| werr(e.to_string()))?;
+            });
+            // The crate's default encoding (RLE, 64 x 64 tiles) with the tiles written in
+            // increasing order: by default they go out in whichever order the compressing
+            // threads finish, so the same image gave different bytes from run to run (the
+            // offset table and the tiles reordered), which defeats comparing outputs by hash.
+            let encoding = Encoding {
+                line_order: LineOrder::Increasing,
+                ..Encoding::FAST_LOSSLESS
+            };
+            Image::from_encoded_channels((w, img.height as usize), encoding, channels)
+                .write()
+                .to_file(tmp.path())
+                .map_err(|e| werr(e.to_string()))?;
         }
     }
     readable_by_all(tmp.path());
@@ -364,6 +376,44 @@ pub fn readable_by_all(path: &Path) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The same image written twice gives the same bytes, with its tiles in increasing order
+    /// (the order is read back from the file's header: the bytes alone differed only when the
+    /// compressing threads happened to finish out of order).
+    #[test]
+    fn exr_output_is_the_same_bytes_every_time() {
+        let (w, h) = (300u32, 200u32);
+        let mut img = Image::new(w, h, [0.0; 4]);
+        for (i, p) in img.pixels.iter_mut().enumerate() {
+            // Content that differs from tile to tile, so that the tiles compress unevenly.
+            let (x, y) = ((i as u32 % w) as f64, (i as u32 / w) as f64);
+            *p = [(x * 0.37).sin(), (y * 0.11).cos(), x * y / 6e4, 1.0];
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let paths: Vec<_> = (0..4)
+            .map(|k| dir.path().join(format!("{k}.exr")))
+            .collect();
+        for p in &paths {
+            write(p, &img, Encoding::Linear).unwrap();
+        }
+        let first = std::fs::read(&paths[0]).unwrap();
+        for p in &paths[1..] {
+            assert!(
+                std::fs::read(p).unwrap() == first,
+                "{} differs",
+                p.display()
+            );
+        }
+        let meta = exr::meta::MetaData::read_from_file(&paths[0], false).unwrap();
+        assert_eq!(
+            meta.headers[0].line_order,
+            exr::meta::attribute::LineOrder::Increasing
+        );
+        assert_eq!(
+            read(&paths[0], Encoding::Linear).unwrap().pixels.len(),
+            (w * h) as usize
+        );
+    }
 
     #[test]
     fn srgb_curve_round_trips_every_code() {
