@@ -20,6 +20,7 @@ mod fast_support;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fast_support::sphere_scene;
+use phong_oracle::fast::raster::fill_as_tiles;
 use phong_oracle::fast::{self, FastOptions};
 use phong_oracle::image_io::{Image, ImageF32};
 use phong_oracle::reference::{RenderOptions, render::render as reference_render};
@@ -143,20 +144,21 @@ fn bench(c: &mut Criterion) {
             black_box(&dst);
         })
     });
-    // The same bytes as the tiles write them: every thread, streaming stores. This is the
-    // tighter of the two write limits (no read for ownership, both cores' store paths).
-    // The figure is of a whole write only if every element is written: checked on one untimed
-    // fill first (here, not after the benchmark, which a name filter may skip).
-    dst.fill(0.0);
-    stream_fill(&mut dst, 0.5);
+    // The same bytes as the tiles write them, through their own store loop: every thread,
+    // streaming stores. This is the tighter of the two write limits (no read for ownership,
+    // both cores' store paths). The figure is of a whole write only if every pixel is written:
+    // checked on one untimed fill first (here, not after the benchmark, which a name filter may
+    // skip).
+    let mut pixels = vec![[0.0f64; 4]; n / 4];
+    fill_as_tiles(&mut pixels, 1024, [0.5; 4]);
     assert!(
-        dst.iter().all(|&v| v == 0.5),
-        "stream_fill left elements unwritten"
+        pixels.iter().all(|p| *p == [0.5; 4]),
+        "fill_as_tiles left pixels unwritten"
     );
     g.bench_function("membw_stream_write_32MiB_all_threads", |b| {
         b.iter(|| {
-            stream_fill(&mut dst, black_box(0.5));
-            black_box(&dst);
+            fill_as_tiles(&mut pixels, 1024, black_box([0.5; 4]));
+            black_box(&pixels);
         })
     });
     g.bench_function("membw_copy_32MiB", |b| {
@@ -173,30 +175,6 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
-}
-
-/// Fills `v` with `x` on all threads, with streaming (non-temporal) stores on x86-64, as the
-/// fast path's tiles write their pixels (`raster::write_pixels`).
-fn stream_fill(v: &mut [f64], x: f64) {
-    use rayon::prelude::*;
-    v.par_chunks_mut(1 << 16).for_each(|c| {
-        #[cfg(target_arch = "x86_64")]
-        if (c.as_ptr() as usize).is_multiple_of(16) {
-            use std::arch::x86_64::{_mm_set1_pd, _mm_sfence, _mm_stream_pd};
-            let (pairs, rest) = c.split_at_mut(c.len() & !1);
-            // SAFETY: SSE2 is baseline on x86-64; each store writes two f64 of `pairs` at a
-            // 16-byte aligned address (the chunk's start is aligned and the step is 16 bytes).
-            unsafe {
-                for p in pairs.chunks_exact_mut(2) {
-                    _mm_stream_pd(p.as_mut_ptr(), _mm_set1_pd(x));
-                }
-                _mm_sfence();
-            }
-            rest.fill(x);
-            return;
-        }
-        c.fill(x);
-    });
 }
 
 criterion_group! {

@@ -553,6 +553,27 @@ fn write_pixels<P: OutPixel, const CHECK: bool>(
     (any != 0).then(|| first_non_finite(n, px))
 }
 
+/// The tiles' image write alone, for the write-limit benchmark (`membw_stream` in
+/// `benches/fast.rs`): every pixel of the `width`-wide f64 image `pixels` set to `v` through
+/// [`write_pixels`], the tiles' own store loop, in the tiles' pieces (rows of 64-pixel segments,
+/// a row of tiles per parallel task) on all threads.
+#[doc(hidden)]
+pub fn fill_as_tiles(pixels: &mut [[f64; 4]], width: usize, v: [f64; 4]) {
+    use rayon::prelude::*;
+    pixels.par_chunks_mut(TILE * width).for_each(|rows| {
+        for row in rows.chunks_mut(width) {
+            for piece in row.chunks_mut(TILE) {
+                write_pixels::<_, false>(piece, |_| v);
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86_64; orders the streaming stores, as `tile_row` does.
+        unsafe {
+            std::arch::x86_64::_mm_sfence()
+        };
+    });
+}
+
 /// 1 when any of `v` is infinite or NaN (all exponent bits set), else 0; branch-free.
 #[inline(always)]
 fn non_finite(v: [f64; 4]) -> u64 {
