@@ -36,13 +36,19 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-/// The `--explain` text (stderr) of a fast render of fixture `name`, which must succeed.
-fn explain(name: &str) -> String {
+/// A fast render of fixture `name` with `--explain` and `extra`, which must succeed.
+fn explained(name: &str, extra: &[&str]) -> Output {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.png");
-    let o = render_fast(&fixture(name), &out, &["--explain"]);
+    let args: Vec<&str> = extra.iter().copied().chain(["--explain"]).collect();
+    let o = render_fast(&fixture(name), &out, &args);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    text(&o.stderr)
+    o
+}
+
+/// The `--explain` text (stderr) of a fast render of fixture `name`, which must succeed.
+fn explain(name: &str) -> String {
+    text(&explained(name, &[]).stderr)
 }
 
 #[test]
@@ -94,13 +100,7 @@ fn explains_how_each_specular_exponent_is_raised() {
         e.contains("  pow        n = 40 (gold): repeated squaring, 7 multiplication(s)\n             n = 5 (teal): repeated squaring, 4 multiplication(s)\n"),
         "{e}"
     );
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("t.png");
-    let o = render_fast(
-        &fixture("colored_two_lights.toml"),
-        &out,
-        &["--json", "--explain"],
-    );
+    let o = explained("colored_two_lights.toml", &["--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(v["plan"]["pow"].as_array().map(|a| a.len()), Some(2), "{v}");
 }

@@ -132,6 +132,21 @@ pub struct Frame<'a> {
     pub tiles_x: usize,
 }
 
+impl Frame<'_> {
+    /// The raster triangle of a tile list entry (chunk, index in chunk).
+    #[inline(always)]
+    fn tri(&self, (c, i): (u32, u32)) -> &RasterTri {
+        &self.chunks[c as usize].tris[i as usize]
+    }
+
+    /// Whether the z-buffer takes a tile's front faces first and tests its back faces against
+    /// them (see `tile_row`), rather than drawing in plain order.
+    #[inline(always)]
+    fn front_first(&self) -> bool {
+        self.depth_test && !self.draw_order
+    }
+}
+
 /// One tile's working buffers (allocated once per worker).
 pub struct TileBuf {
     col: [Vec<f32>; 3],
@@ -288,9 +303,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 buf.cov.fill(0.0);
             }
             buf.id.fill(NONE);
-            let chunks = f.chunks;
-            let tri = |(c, i): (u32, u32)| &chunks[c as usize].tris[i as usize];
-            if f.depth_test && !f.draw_order {
+            if f.front_first() {
                 // Front-facing triangles first, in draw order, then the back-facing ones, in
                 // draw order, each first tested against the farthest depth of the blocks it
                 // touches (skipped when nearer nowhere). The image is the draw-order z-buffer's
@@ -304,10 +317,10 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 let sources = f.sources;
                 for n in 0..buf.front.len() {
                     if let Some(&a) = buf.front.get(n + AHEAD) {
-                        prefetch(tri(buf.tris[a as usize]));
+                        prefetch(f.tri(buf.tris[a as usize]));
                     }
                     let j = buf.front[n];
-                    let t = tri(buf.tris[j as usize]);
+                    let t = f.tri(buf.tris[j as usize]);
                     prefetch_source(&sources[t.source as usize]);
                     visibility::<false, AVX>(f, t, j, [x0, y0], [tw, th], s, buf);
                 }
@@ -316,10 +329,10 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                     far_depths(buf);
                     for n in 0..buf.back.len() {
                         if let Some(&a) = buf.back.get(n + AHEAD) {
-                            prefetch(tri(buf.tris[a as usize]));
+                            prefetch(f.tri(buf.tris[a as usize]));
                         }
                         let j = buf.back[n];
-                        let t = tri(buf.tris[j as usize]);
+                        let t = f.tri(buf.tris[j as usize]);
                         if !hidden(f, t, [x0, y0], [tw, th], s, &buf.hiz) {
                             buf.ran_back.push(j);
                             prefetch_source(&sources[t.source as usize]);
@@ -333,7 +346,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 for j in 0..buf.tris.len() as u32 {
                     visibility::<false, AVX>(
                         f,
-                        tri(buf.tris[j as usize]),
+                        f.tri(buf.tris[j as usize]),
                         j,
                         [x0, y0],
                         [tw, th],
@@ -343,8 +356,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 }
             }
             if !f.count {
-                let ordered = f.depth_test && !f.draw_order;
-                prepare_all(f, [x0, y0], s, ordered, buf);
+                prepare_all(f, [x0, y0], s, buf);
                 shading::<S, R, A>(f, [tw, th], buf);
             }
             if passes > 1 {
@@ -1018,20 +1030,18 @@ fn samples<const ORDERED: bool>(
 }
 
 /// Writes `buf.prepared[j]` for every triangle j of the tile that can hold a sample after
-/// visibility: with the front-first z-buffer (`ordered`), the front-facing ones and the
+/// visibility: with the front-first z-buffer ([`Frame::front_first`]), the front-facing ones and the
 /// back-facing ones whose visibility ran (`buf.ran_back`); otherwise all. Done before the shading
 /// phase rather than on first use inside it: the lookup of a lazily prepared entry and its
 /// unpredictable first-use branch sat at the head of every (triangle, run) merge. A triangle
 /// whose bounding box touches the tile but that covers none of its samples is prepared for
 /// nothing (11% of the front-facing visits on the peer benchmark's sphere).
 #[inline(always)]
-fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], ordered: bool, buf: &mut TileBuf) {
+fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) {
     if buf.prepared.len() < buf.tris.len() {
         let blank = Prepared::flat([0.0; 3], [0.0; 3], 0);
         buf.prepared.resize(buf.tris.len(), blank);
     }
-    let chunks = f.chunks;
-    let tri = |(c, i): (u32, u32)| &chunks[c as usize].tris[i as usize];
     let TileBuf {
         tris,
         front,
@@ -1039,13 +1049,13 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], ordered: bool, buf: &m
         prepared,
         ..
     } = buf;
-    if ordered {
+    if f.front_first() {
         for &j in front.iter().chain(ran_back.iter()) {
-            prepared[j as usize] = prepare(f, tri(tris[j as usize]), org, s);
+            prepared[j as usize] = prepare(f, f.tri(tris[j as usize]), org, s);
         }
     } else {
         for (j, &t) in tris.iter().enumerate() {
-            prepared[j] = prepare(f, tri(t), org, s);
+            prepared[j] = prepare(f, f.tri(t), org, s);
         }
     }
 }

@@ -24,9 +24,10 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 pub const LANES: usize = 8;
 
 /// The largest exponent that [`Fx::clamped_pow`] raises by repeated squaring. Its relative error
-/// there is at most (n - 1) u (`crate::tolerance::fast_pow_rel`), 127u at this n, against about
-/// 40u for exp2(n log2 x); both are small beside the error x^n inherits from its base, n times
-/// the base's (the exponent's own factor in `crate::tolerance::fast_eval_abs`).
+/// there is at most (n - 1) u to first order (`crate::tolerance::fast_pow_rel`), 127u at this n,
+/// against 10u + 10 ln 2 |n log2 x| u for exp2(n log2 x) (the same function); both are small
+/// beside the error x^n inherits from its base, n times the base's (the exponent's own factor in
+/// `crate::tolerance::fast_eval_abs`).
 pub const INT_POW_MAX: u32 = 128;
 
 /// `Some(n)` when [`Fx::clamped_pow`] raises to the exponent `n` by repeated squaring: an
