@@ -1186,7 +1186,10 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 let m = ids.eq(id);
                 left_bits &= !m.bits();
                 let pr = &buf.prepared[id as usize];
-                let [ca, pa, na] = pr.attrs;
+                // By reference: taken by value, LLVM copied the 108 bytes of attributes into
+                // registers and stack slots at every merge instead of broadcasting each
+                // coefficient from the entry where it is used (`perf annotate`).
+                let [ca, pa, na] = &pr.attrs;
                 if pr.mode == Shading::Flat {
                     // One colour for the whole triangle: no planes, no attributes.
                     for ch in 0..3 {
@@ -1201,10 +1204,10 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 let inv_q = F8::ONE / plane(0);
                 let b1 = (plane(1) * inv_q).max(F8::ZERO).min(F8::ONE);
                 let b2 = (plane(2) * inv_q).max(F8::ZERO).min(F8::ONE);
-                let lerp1 = |a: [[f32; 3]; 3], c: usize| {
+                let lerp1 = |a: &[[f32; 3]; 3], c: usize| {
                     F8::splat(a[0][c]) + b1 * F8::splat(a[1][c]) + b2 * F8::splat(a[2][c])
                 };
-                let lerp = |a: [[f32; 3]; 3]| V8 {
+                let lerp = |a: &[[f32; 3]; 3]| V8 {
                     x: lerp1(a, 0),
                     y: lerp1(a, 1),
                     z: lerp1(a, 2),
