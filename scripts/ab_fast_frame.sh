@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# A/B timing of two builds of `examples/fast_frame` on this noisy machine: runs OLD and NEW
-# alternately REPS times (15 frames each) and prints each one's median and fastest run, the
-# median of the per-pair ratios OLD / NEW and the ratio of the fastest runs (> 1: NEW is faster).
+# A/B timing of two builds of `examples/fast_frame` on this noisy machine: runs OLD and NEW in
+# REPS pairs (15 frames each; which one runs first alternates from pair to pair) and prints each
+# one's median and fastest run, the median of the per-pair ratios OLD / NEW and the ratio of the
+# fastest runs (> 1: NEW is faster).
 # Extra arguments go to the example after the frame count, e.g. `phong`, `flat reused`,
 # `phong fresh peer`; RAYON_NUM_THREADS=1 in the environment times one thread.
 #
@@ -14,9 +15,17 @@ if [ $# -lt 3 ]; then
 fi
 old=$1 new=$2 reps=$3
 shift 3
-for _ in $(seq "$reps"); do
-  a=$("$old" 15 "$@" | awk '{print $1}')
-  b=$("$new" 15 "$@" | awk '{print $1}')
+for i in $(seq "$reps"); do
+  # Which binary runs first alternates from pair to pair: on this machine the first run of a
+  # pair was ~3% faster than the second whichever binary it was (2026-12-21), a bias that a
+  # fixed order puts wholly on one side.
+  if [ $((i % 2)) -eq 1 ]; then
+    a=$("$old" 15 "$@" | awk '{print $1}')
+    b=$("$new" 15 "$@" | awk '{print $1}')
+  else
+    b=$("$new" 15 "$@" | awk '{print $1}')
+    a=$("$old" 15 "$@" | awk '{print $1}')
+  fi
   echo "$a $b"
 done | python3 -c '
 import statistics as s, sys

@@ -356,8 +356,10 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 }
             }
             if !f.count {
-                prepare_all(f, [x0, y0], s, buf);
-                shading::<S, R, A>(f, [tw, th], buf);
+                match prepare_all(f, [x0, y0], s, buf) {
+                    Some(mat) => shading::<S, R, A, true>(f, [tw, th], mat, buf),
+                    None => shading::<S, R, A, false>(f, [tw, th], 0, buf),
+                }
             }
             if passes > 1 {
                 let bg = f.background;
@@ -1036,8 +1038,10 @@ fn samples<const ORDERED: bool>(
 /// unpredictable first-use branch sat at the head of every (triangle, run) merge. A triangle
 /// whose bounding box touches the tile but that covers none of its samples is prepared for
 /// nothing (11% of the front-facing visits on the peer benchmark's sphere).
+/// Returns the one material of the prepared triangles when all of them are Phong-shaded and of
+/// that material (the shading phase then takes its single-material Phong path), else None.
 #[inline(always)]
-fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) {
+fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> Option<u32> {
     if buf.prepared.len() < buf.tris.len() {
         let blank = Prepared::flat([0.0; 3], [0.0; 3], 0);
         buf.prepared.resize(buf.tris.len(), blank);
@@ -1049,15 +1053,26 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) {
         prepared,
         ..
     } = buf;
+    // Whether every prepared triangle is Phong-shaded with material `mat` (u32::MAX: none yet).
+    let mut mat = u32::MAX;
+    let mut pure = true;
+    // Written in place, then read back: a `Prepared` passed by value was an extra copy.
+    let mut note = |p: &Prepared| {
+        pure &= p.mode == Shading::Phong && (mat == u32::MAX || p.material == mat);
+        mat = p.material;
+    };
     if f.front_first() {
         for &j in front.iter().chain(ran_back.iter()) {
             prepared[j as usize] = prepare(f, f.tri(tris[j as usize]), org, s);
+            note(&prepared[j as usize]);
         }
     } else {
         for (j, &t) in tris.iter().enumerate() {
             prepared[j] = prepare(f, f.tri(t), org, s);
+            note(&prepared[j]);
         }
     }
+    (pure && mat != u32::MAX).then_some(mat)
 }
 
 /// A triangle's shading data for one tile and sample pass ([`Prepared`]); a flat triangle's is
@@ -1146,10 +1161,16 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// alone. The waiting run is held in locals: kept in an array of waiting runs (a generic count)
 /// it measured 0.92-0.95x this, and returned from a per-run function as a struct 0.70-0.88x
 /// (the run lived in memory and its lane selects became masked stores).
+///
+/// `PURE`: every triangle prepared for this tile is Phong-shaded with material `pure_mat` (as
+/// [`prepare_all`] found), so the merges test no shading mode and no change of material, and
+/// carry no flat or Gouraud colour: the same operations on the lanes as the general path, so the
+/// same bits (1.055-1.057x a Phong frame of the peer benchmark, 101 pairs twice).
 #[inline(always)]
-fn shading<const S: u8, const R: bool, const A: bool>(
+fn shading<const S: u8, const R: bool, const A: bool, const PURE: bool>(
     f: &Frame,
     size: [usize; 2],
+    pure_mat: u32,
     buf: &mut TileBuf,
 ) {
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
@@ -1190,7 +1211,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                 // registers and stack slots at every merge instead of broadcasting each
                 // coefficient from the entry where it is used (`perf annotate`).
                 let [ca, pa, na] = &pr.attrs;
-                if pr.mode == Shading::Flat {
+                if !PURE && pr.mode == Shading::Flat {
                     // One colour for the whole triangle: no planes, no attributes.
                     for ch in 0..3 {
                         colour[ch] = F8::select(m, F8::splat(ca[0][ch]), colour[ch]);
@@ -1212,7 +1233,7 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                     y: lerp1(a, 1),
                     z: lerp1(a, 2),
                 };
-                if pr.mode == Shading::Gouraud {
+                if !PURE && pr.mode == Shading::Gouraud {
                     let chans = if R { 3 } else { 1 };
                     for (ch, c) in colour.iter_mut().enumerate().take(chans) {
                         *c = F8::select(m, lerp1(ca, ch), *c);
@@ -1224,11 +1245,11 @@ fn shading<const S: u8, const R: bool, const A: bool>(
                     continue;
                 }
                 // Phong: lanes of one material are shaded together.
-                if phong.any() && pr.material != phong_mat {
+                if !PURE && phong.any() && pr.material != phong_mat {
                     colour = shade_run::<S, R, A>(f.shader, phong_mat, [p, n, face], phong, colour);
                     phong = M8::NONE;
                 }
-                phong_mat = pr.material;
+                phong_mat = if PURE { pure_mat } else { pr.material };
                 p = V8::select(m, lerp(pa), p);
                 n = V8::select(m, lerp(na), n);
                 face = V8::select(m, V8::splat(pr.face), face);
