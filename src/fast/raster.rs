@@ -1038,6 +1038,7 @@ fn samples<const ORDERED: bool>(
 /// unpredictable first-use branch sat at the head of every (triangle, run) merge. A triangle
 /// whose bounding box touches the tile but that covers none of its samples is prepared for
 /// nothing (11% of the front-facing visits on the peer benchmark's sphere).
+///
 /// Returns the one material of the prepared triangles when all of them are Phong-shaded and of
 /// that material (the shading phase then takes its single-material Phong path), else None.
 #[inline(always)]
