@@ -16,9 +16,9 @@ fi
 old=$1 new=$2 reps=$3
 shift 3
 for i in $(seq "$reps"); do
-  # Which binary runs first alternates from pair to pair: on this machine the first run of a
-  # pair was ~3% faster than the second whichever binary it was (2026-12-21), a bias that a
-  # fixed order puts wholly on one side.
+  # Which binary runs first alternates from pair to pair: timing one binary twice in each of 15
+  # pairs, the first run was the faster by a median 1.2% (2026-12-21), a bias that a fixed
+  # order puts wholly on one side.
   if [ $((i % 2)) -eq 1 ]; then
     a=$("$old" 15 "$@" | awk '{print $1}')
     b=$("$new" 15 "$@" | awk '{print $1}')

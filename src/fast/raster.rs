@@ -1054,13 +1054,14 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
         prepared,
         ..
     } = buf;
-    // Whether every prepared triangle is Phong-shaded with material `mat` (u32::MAX: none yet).
-    let mut mat = u32::MAX;
+    // Whether every prepared triangle so far is Phong-shaded with material `mat` (None: none
+    // prepared yet). Each entry is written in place and read back: passed by value through a
+    // closure, the Gouraud and flat frames measured 0.96x (`benches/README.md`).
+    let mut mat: Option<u32> = None;
     let mut pure = true;
-    // Written in place, then read back: a `Prepared` passed by value was an extra copy.
     let mut note = |p: &Prepared| {
-        pure &= p.mode == Shading::Phong && (mat == u32::MAX || p.material == mat);
-        mat = p.material;
+        pure &= p.mode == Shading::Phong && mat.is_none_or(|m| m == p.material);
+        mat = Some(p.material);
     };
     if f.front_first() {
         for &j in front.iter().chain(ran_back.iter()) {
@@ -1073,7 +1074,7 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
             note(&prepared[j]);
         }
     }
-    (pure && mat != u32::MAX).then_some(mat)
+    mat.filter(|_| pure)
 }
 
 /// A triangle's shading data for one tile and sample pass ([`Prepared`]); a flat triangle's is
@@ -1166,7 +1167,7 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// `PURE`: every triangle prepared for this tile is Phong-shaded with material `pure_mat` (as
 /// [`prepare_all`] found), so the merges test no shading mode and no change of material, and
 /// carry no flat or Gouraud colour: the same operations on the lanes as the general path, so the
-/// same bits (1.055-1.057x a Phong frame of the peer benchmark, 101 pairs twice).
+/// same bits (1.055-1.057x a Phong frame of the peer benchmark against c2074a1, 101 pairs twice).
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool, const PURE: bool>(
     f: &Frame,
