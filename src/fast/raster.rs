@@ -357,8 +357,9 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
             }
             if !f.count {
                 match prepare_all(f, [x0, y0], s, buf) {
-                    Some(mat) => shading::<S, R, A, true>(f, [tw, th], mat, buf),
-                    None => shading::<S, R, A, false>(f, [tw, th], 0, buf),
+                    TileKind::Phong(mat) => shading::<S, R, A, PHONG_ONE>(f, [tw, th], mat, buf),
+                    TileKind::Gouraud => shading::<S, R, A, GOURAUD_ONLY>(f, [tw, th], 0, buf),
+                    TileKind::Mixed => shading::<S, R, A, MIXED>(f, [tw, th], 0, buf),
                 }
             }
             if passes > 1 {
@@ -1039,10 +1040,10 @@ fn samples<const ORDERED: bool>(
 /// whose bounding box touches the tile but that covers none of its samples is prepared for
 /// nothing (11% of the front-facing visits on the peer benchmark's sphere).
 ///
-/// Returns the one material of the prepared triangles when all of them are Phong-shaded and of
-/// that material (the shading phase then takes its single-material Phong path), else None.
+/// Returns what the prepared triangles have in common ([`TileKind`]), for the shading phase to
+/// take the loop made for it.
 #[inline(always)]
-fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> Option<u32> {
+fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> TileKind {
     if buf.prepared.len() < buf.tris.len() {
         let blank = Prepared::flat([0.0; 3], [0.0; 3], 0);
         buf.prepared.resize(buf.tris.len(), blank);
@@ -1055,12 +1056,15 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
         ..
     } = buf;
     // Whether every prepared triangle so far is Phong-shaded with material `mat` (None: none
-    // prepared yet). Each entry is written in place and read back: passed by value through a
-    // closure, the Gouraud and flat frames measured 0.96x (`benches/README.md`).
+    // prepared yet), and whether every one is Gouraud-shaded. Each entry is written in place and
+    // read back: passed by value through a closure, the Gouraud and flat frames measured 0.96x
+    // (`benches/README.md`).
     let mut mat: Option<u32> = None;
-    let mut pure = true;
+    let mut phong = true;
+    let mut gouraud = true;
     let mut note = |p: &Prepared| {
-        pure &= p.mode == Shading::Phong && mat.is_none_or(|m| m == p.material);
+        phong &= p.mode == Shading::Phong && mat.is_none_or(|m| m == p.material);
+        gouraud &= p.mode == Shading::Gouraud;
         mat = Some(p.material);
     };
     if f.front_first() {
@@ -1074,8 +1078,32 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
             note(&prepared[j]);
         }
     }
-    mat.filter(|_| pure)
+    match mat {
+        Some(m) if phong => TileKind::Phong(m),
+        Some(_) if gouraud => TileKind::Gouraud,
+        _ => TileKind::Mixed,
+    }
 }
+
+/// What the triangles prepared for a tile have in common ([`prepare_all`]), which picks the
+/// instance of [`shading`] that runs (its `K`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TileKind {
+    /// All Phong-shaded, of this one material ([`PHONG_ONE`]).
+    Phong(u32),
+    /// All Gouraud-shaded, of any materials: their colours were shaded at the vertices
+    /// ([`GOURAUD_ONLY`]).
+    Gouraud,
+    /// Anything else, or nothing prepared ([`MIXED`]).
+    Mixed,
+}
+
+/// [`shading`]'s general loop: any mix of shading modes and materials.
+const MIXED: u8 = 0;
+/// [`shading`]'s loop for a tile of Phong triangles of one material.
+const PHONG_ONE: u8 = 1;
+/// [`shading`]'s loop for a tile of Gouraud triangles.
+const GOURAUD_ONLY: u8 = 2;
 
 /// A triangle's shading data for one tile and sample pass ([`Prepared`]); a flat triangle's is
 /// its colour alone ([`Prepared::flat`]).
@@ -1164,12 +1192,14 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// it measured 0.92-0.95x this, and returned from a per-run function as a struct 0.70-0.88x
 /// (the run lived in memory and its lane selects became masked stores).
 ///
-/// `PURE`: every triangle prepared for this tile is Phong-shaded with material `pure_mat` (as
-/// [`prepare_all`] found), so the merges test no shading mode and no change of material, and
-/// carry no flat or Gouraud colour: the same operations on the lanes as the general path, so the
-/// same bits (1.055-1.057x a Phong frame of the peer benchmark against c2074a1, 101 pairs twice).
+/// `K`: which triangles the tile holds ([`prepare_all`]'s [`TileKind`]). [`PHONG_ONE`]: all
+/// Phong-shaded with material `pure_mat`, so the merges test no shading mode and no change of
+/// material, and carry no flat or Gouraud colour (1.055-1.057x a Phong frame of the peer
+/// benchmark against c2074a1, 101 pairs twice). [`GOURAUD_ONLY`]: all Gouraud-shaded, so the
+/// merges test no shading mode and carry no Phong attributes, and no run waits. [`MIXED`]: the
+/// general loop. The lanes see the same operations in each, so the same bits.
 #[inline(always)]
-fn shading<const S: u8, const R: bool, const A: bool, const PURE: bool>(
+fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
     f: &Frame,
     size: [usize; 2],
     pure_mat: u32,
@@ -1213,7 +1243,7 @@ fn shading<const S: u8, const R: bool, const A: bool, const PURE: bool>(
                 // registers and stack slots at every merge instead of broadcasting each
                 // coefficient from the entry where it is used (`perf annotate`).
                 let [ca, pa, na] = &pr.attrs;
-                if !PURE && pr.mode == Shading::Flat {
+                if K == MIXED && pr.mode == Shading::Flat {
                     // One colour for the whole triangle: no planes, no attributes.
                     for ch in 0..3 {
                         colour[ch] = F8::select(m, F8::splat(ca[0][ch]), colour[ch]);
@@ -1235,7 +1265,7 @@ fn shading<const S: u8, const R: bool, const A: bool, const PURE: bool>(
                     y: lerp1(a, 1),
                     z: lerp1(a, 2),
                 };
-                if !PURE && pr.mode == Shading::Gouraud {
+                if K == GOURAUD_ONLY || (K == MIXED && pr.mode == Shading::Gouraud) {
                     let chans = if R { 3 } else { 1 };
                     for (ch, c) in colour.iter_mut().enumerate().take(chans) {
                         *c = F8::select(m, lerp1(ca, ch), *c);
@@ -1247,11 +1277,15 @@ fn shading<const S: u8, const R: bool, const A: bool, const PURE: bool>(
                     continue;
                 }
                 // Phong: lanes of one material are shaded together.
-                if !PURE && phong.any() && pr.material != phong_mat {
+                if K == MIXED && phong.any() && pr.material != phong_mat {
                     colour = shade_run::<S, R, A>(f.shader, phong_mat, [p, n, face], phong, colour);
                     phong = M8::NONE;
                 }
-                phong_mat = if PURE { pure_mat } else { pr.material };
+                phong_mat = if K == PHONG_ONE {
+                    pure_mat
+                } else {
+                    pr.material
+                };
                 p = V8::select(m, lerp(pa), p);
                 n = V8::select(m, lerp(na), n);
                 face = V8::select(m, V8::splat(pr.face), face);
