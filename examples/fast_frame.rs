@@ -1,5 +1,8 @@
 //! Renders an 81,920-triangle icosphere at 1024 x 1024 N times and prints the mean time per
-//! frame: a small binary to profile (`perf record -g`) and to compare builds.
+//! frame (first, for `scripts/ab_fast_frame.sh`), then the median and fastest frame: a small
+//! binary to profile (`perf record -g`) and to compare builds. The median is the statistic to set
+//! beside `scripts/bench_pyrender.py`'s (the median of its runs) and `bench`'s: on a shared
+//! machine a descheduled frame lifts the mean, not the median.
 //!
 //! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32] [prepared|plain]`
 //!
@@ -86,13 +89,20 @@ fn main() {
         r.expect("render");
     };
     frame(false);
-    let t = Instant::now();
-    for _ in 0..frames {
-        frame(fresh);
-    }
-    let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
+    let mut times: Vec<f64> = (0..frames.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            frame(fresh);
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    let ms = times.iter().sum::<f64>() / times.len() as f64;
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let median = (times[(n - 1) / 2] + times[n / 2]) / 2.0;
     println!(
-        "{ms:.2} ms per frame ({frames} frames, {sh:?}, {} {} image, {} scene, {} triangles, {})",
+        "{ms:.2} ms per frame (mean; median {median:.2} ms, fastest {:.2} ms; {n} frames, {sh:?}, {} {} image, {} scene, {} triangles, {})",
+        times[0],
         if fresh { "fresh" } else { "reused" },
         if f32_image { "f32" } else { "f64" },
         if peer { "peer" } else { "our" },

@@ -2,7 +2,8 @@
 # A/B timing of two builds of `examples/fast_frame` on this noisy machine: runs OLD and NEW in
 # REPS pairs (15 frames each; which one runs first alternates from pair to pair) and prints each
 # one's median and fastest run, the median of the per-pair ratios OLD / NEW and the ratio of the
-# fastest runs (> 1: NEW is faster).
+# fastest runs (> 1: NEW is faster). A run's figure is its median frame where the binary prints
+# one (since 2026-12-21: a descheduled frame moves a run's mean, not its median), else its mean.
 # Extra arguments go to the example after the frame count, e.g. `phong`, `flat reused`,
 # `phong fresh peer`; RAYON_NUM_THREADS=1 in the environment times one thread.
 #
@@ -15,17 +16,29 @@ if [ $# -lt 3 ]; then
 fi
 old=$1 new=$2 reps=$3
 shift 3
+# "<mean> ms per frame (mean; median <median> ms, ..." or, from older builds, "<mean> ms per frame (".
+pick='{ print ($6 == "median") ? $7 : $1 }'
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
 for i in $(seq "$reps"); do
+  # Each pair runs fresh copies of the two binaries, so that no file keeps one placement of its
+  # code in physical memory (its page-cache pages) for the whole run. A precaution, not a
+  # measured fix: two copies of one binary timed against each other (101 pairs) came out 0.947
+  # and 0.973 with each file reused, 0.977 and 1.010 with fresh copies (2026-12-21), which
+  # does not separate a file's bias from this machine's noise. The copies take ~0.06 s a pair.
+  cp "$old" "$tmp/old.$i"
+  cp "$new" "$tmp/new.$i"
   # Which binary runs first alternates from pair to pair: timing one binary twice in each of 15
   # pairs, the first run was the faster by a median 1.2% (2026-12-21), a bias that a fixed
   # order puts wholly on one side.
   if [ $((i % 2)) -eq 1 ]; then
-    a=$("$old" 15 "$@" | awk '{print $1}')
-    b=$("$new" 15 "$@" | awk '{print $1}')
+    a=$("$tmp/old.$i" 15 "$@" | awk "$pick")
+    b=$("$tmp/new.$i" 15 "$@" | awk "$pick")
   else
-    b=$("$new" 15 "$@" | awk '{print $1}')
-    a=$("$old" 15 "$@" | awk '{print $1}')
+    b=$("$tmp/new.$i" 15 "$@" | awk "$pick")
+    a=$("$tmp/old.$i" 15 "$@" | awk "$pick")
   fi
+  rm -f "$tmp/old.$i" "$tmp/new.$i"
   echo "$a $b"
 done | python3 -c '
 import statistics as s, sys

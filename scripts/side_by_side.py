@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Side by side: stock pyrender against the fast renderer on the same 81,920-triangle scene.
+
+    scripts/side_by_side.py [--fast BINARY] [--rounds N] [--modes phong,gouraud,flat] [--json]
+
+Each round runs `scripts/bench_pyrender.py --runs 10 --stock` (in the project's venv; its median
+frame) and then, for each mode, `examples/fast_frame -- 20 MODE reused peer` (its median frame),
+and takes the ratio pyrender / fast of that round. The machine is shared and its speed drifts
+from second to second, so only measurements taken seconds apart are set against each other,
+and the summary is the median over rounds of those per-round ratios (with their range), not a
+ratio of separately taken medians. Both sides are medians of their frames: a descheduled frame
+moves a mean, not a median.
+
+Build the binary first: `cargo build --release --example fast_frame` (the default path).
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def pyrender_ms(python):
+    out = subprocess.run(
+        [python, os.path.join(ROOT, "scripts", "bench_pyrender.py"), "--runs", "10", "--stock"],
+        cwd=ROOT, check=True, capture_output=True, text=True,
+    ).stdout
+    line = [l for l in out.splitlines() if l.startswith("{")][-1]
+    return json.loads(line)["median_ms"]
+
+
+def fast_ms(binary, mode):
+    out = subprocess.run([binary, "20", mode, "reused", "peer"], check=True,
+                         capture_output=True, text=True).stdout
+    # "<mean> ms per frame (mean; median <median> ms, fastest <fastest> ms; ..."
+    words = out.split()
+    return float(words[words.index("median") + 1])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fast", default=os.path.join(ROOT, "target", "release", "examples", "fast_frame"))
+    ap.add_argument("--rounds", type=int, default=12)
+    ap.add_argument("--modes", default="phong,gouraud,flat")
+    ap.add_argument("--json", action="store_true", help="one JSON object instead of the table")
+    a = ap.parse_args()
+    python = os.path.join(ROOT, ".venv", "bin", "python")
+    if not os.path.exists(python):
+        sys.exit("no .venv: run `bash scripts/setup_python.sh` first")
+    if not os.path.exists(a.fast):
+        sys.exit(f"{a.fast}: no such binary; run `cargo build --release --example fast_frame`")
+    modes = a.modes.split(",")
+    rounds = []
+    for r in range(a.rounds):
+        row = {"pyrender_ms": pyrender_ms(python)}
+        for m in modes:
+            row[m] = fast_ms(a.fast, m)
+        rounds.append(row)
+        if not a.json:
+            cells = "  ".join(f"{m} {row[m]:.2f} ms ({row['pyrender_ms'] / row[m]:.1f}x)" for m in modes)
+            print(f"round {r + 1:2}: pyrender {row['pyrender_ms']:.2f} ms  {cells}", flush=True)
+    summary = {}
+    for m in modes:
+        ratios = [row["pyrender_ms"] / row[m] for row in rounds]
+        summary[m] = {
+            "median_ms": statistics.median(row[m] for row in rounds),
+            "ratio_median": statistics.median(ratios),
+            "ratio_min": min(ratios),
+            "ratio_max": max(ratios),
+            "rounds_at_30x": sum(x >= 30 for x in ratios),
+        }
+    py = statistics.median(row["pyrender_ms"] for row in rounds)
+    if a.json:
+        print(json.dumps({"rounds": rounds, "pyrender_median_ms": py, "modes": summary}))
+        return
+    print(f"pyrender: median {py:.2f} ms over {len(rounds)} rounds")
+    for m, s in summary.items():
+        print(f"{m}: median {s['median_ms']:.2f} ms; x pyrender, per round: median {s['ratio_median']:.1f}x "
+              f"(range {s['ratio_min']:.1f}-{s['ratio_max']:.1f}x), {s['rounds_at_30x']} of {len(rounds)} rounds at 30x or more")
+
+
+if __name__ == "__main__":
+    main()
