@@ -40,6 +40,11 @@ def fast_ms(binary, mode):
     return float(words[words.index("median") + 1])
 
 
+def fail(msg):
+    print(f"side_by_side.py: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", default=os.path.join(ROOT, "target", "release", "examples", "fast_frame"))
@@ -49,10 +54,15 @@ def main():
     a = ap.parse_args()
     python = os.path.join(ROOT, ".venv", "bin", "python")
     if not os.path.exists(python):
-        sys.exit("no .venv: run `bash scripts/setup_python.sh` first")
+        fail("no .venv: run `bash scripts/setup_python.sh` first")
     if not os.path.exists(a.fast):
-        sys.exit(f"{a.fast}: no such binary; run `cargo build --release --example fast_frame`")
+        fail(f"{a.fast}: no such binary; run `cargo build --release --example fast_frame`")
+    if a.rounds < 1:
+        fail(f"--rounds {a.rounds}: at least one round")
     modes = a.modes.split(",")
+    for m in modes:
+        if m not in ("phong", "gouraud", "flat"):
+            fail(f"--modes: {m!r} is not one of phong, gouraud, flat")
     rounds = []
     for r in range(a.rounds):
         row = {"pyrender_ms": pyrender_ms(python)}
