@@ -2,7 +2,8 @@
 //! frame (first, for `scripts/ab_fast_frame.sh`), then the median and fastest frame: a small
 //! binary to profile (`perf record -g`) and to compare builds. The median is the statistic to set
 //! beside `scripts/bench_pyrender.py`'s (the median of its runs) and `bench`'s: on a shared
-//! machine a descheduled frame lifts the mean, not the median.
+//! machine a descheduled frame lifts the mean, not the median. At least one frame is timed
+//! (`0` times one).
 //!
 //! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32] [prepared|plain]`
 //!

@@ -16,8 +16,9 @@ if [ $# -lt 3 ]; then
 fi
 old=$1 new=$2 reps=$3
 shift 3
-# "<mean> ms per frame (mean; median <median> ms, ..." or, from older builds, "<mean> ms per frame (".
-pick='{ print ($6 == "median") ? $7 : $1 }'
+# "<mean> ms per frame (mean; median <median> ms, ..." or, from older builds, "<mean> ms per frame (":
+# the word after "median" (as scripts/side_by_side.py reads it), else the first.
+pick='{ for (i = 1; i < NF; i++) if ($i == "median") { print $(i + 1); exit } print $1 }'
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for i in $(seq "$reps"); do

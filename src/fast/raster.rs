@@ -1087,7 +1087,7 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
 
 /// What the triangles prepared for a tile have in common ([`prepare_all`]), which picks the
 /// instance of [`shading`] that runs (its `K`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 enum TileKind {
     /// All Phong-shaded, of this one material ([`PHONG_ONE`]).
     Phong(u32),
@@ -1193,16 +1193,17 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// (the run lived in memory and its lane selects became masked stores).
 ///
 /// `K`: which triangles the tile holds ([`prepare_all`]'s [`TileKind`]). [`PHONG_ONE`]: all
-/// Phong-shaded with material `pure_mat`, so the merges test no shading mode and no change of
+/// Phong-shaded with material `tile_mat`, so the merges test no shading mode and no change of
 /// material, and carry no flat or Gouraud colour (1.055-1.057x a Phong frame of the peer
 /// benchmark against c2074a1, 101 pairs twice). [`GOURAUD_ONLY`]: all Gouraud-shaded, so the
-/// merges test no shading mode and carry no Phong attributes, and no run waits. [`MIXED`]: the
-/// general loop. The lanes see the same operations in each, so the same bits.
+/// merges test no shading mode and never reach the Phong code: no Phong attributes carried, no
+/// run waits (1.014-1.036x a Gouraud frame against 20241f1, seven runs of 61-101 pairs).
+/// [`MIXED`]: the general loop. The lanes see the same operations in each, so the same bits.
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
     f: &Frame,
     size: [usize; 2],
-    pure_mat: u32,
+    tile_mat: u32,
     buf: &mut TileBuf,
 ) {
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
@@ -1282,7 +1283,7 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
                     phong = M8::NONE;
                 }
                 phong_mat = if K == PHONG_ONE {
-                    pure_mat
+                    tile_mat
                 } else {
                     pr.material
                 };
