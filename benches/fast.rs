@@ -5,7 +5,9 @@
 //! - Phong into a fresh and a reused f32 image (`render_into_f32`: half the bytes);
 //! - each mode into a reused image from a `fast::Prepared` scene (the sphere certified closed and
 //!   star-shaped, so its hidden back faces are skipped), also with every back face set up rather
-//!   than whole clusters of them skipped (`keep_clusters`), and the preparation itself;
+//!   than whole clusters of them skipped (`keep_clusters`), with every tile shaded by the general
+//!   loop rather than the one made for its kind of tile (`mixed_tiles`), and the preparation
+//!   itself;
 //! - one thread vs all threads;
 //! - a 5,120-triangle sphere at 1024 x 1024;
 //! - fast vs reference on the 5,120-triangle sphere at 256 x 256 (the reference is slow at 1024);
@@ -62,14 +64,23 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("ico81920_1024_{name}_reused_image_prepared"), |b| {
             b.iter(|| prepared.render_into(&spec, black_box(&mut img)).unwrap())
         });
+        // Against `_prepared`: every back face set up (`keep_clusters`: what skipping whole
+        // clusters of them saves), and every tile through the shading phase's general loop
+        // (`mixed_tiles`: the speed-up of the loops made for tiles of one kind).
         let keep = FastOptions {
             keep_clusters: true,
             ..Default::default()
         };
-        g.bench_function(
-            format!("ico81920_1024_{name}_reused_image_prepared_keep_clusters"),
-            |b| b.iter(|| prepared.render_into(&keep, black_box(&mut img)).unwrap()),
-        );
+        let mixed = FastOptions {
+            mixed_tiles: true,
+            ..Default::default()
+        };
+        for (suffix, o) in [("keep_clusters", &keep), ("mixed_tiles", &mixed)] {
+            g.bench_function(
+                format!("ico81920_1024_{name}_reused_image_prepared_{suffix}"),
+                |b| b.iter(|| prepared.render_into(o, black_box(&mut img)).unwrap()),
+            );
+        }
     }
     let s = sphere_scene(6, 1024, Shading::Phong);
     g.bench_function("ico81920_prepare", |b| {

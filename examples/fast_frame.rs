@@ -21,6 +21,9 @@
 //! - `FAST_FRAME_LEVELS=N` in the environment: an icosphere of 20 x 4^N triangles (default 6:
 //!   81,920) over the same pixels, to split a frame into what grows with the triangle count and
 //!   what does not.
+//! - `FAST_FRAME_MIXED_TILES=1` in the environment: every tile shaded by the general loop
+//!   (`FastOptions::mixed_tiles`), to time the loops made for one kind of tile against it within
+//!   one binary (no difference of code placement between two builds).
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
@@ -59,7 +62,10 @@ fn main() {
     } else {
         fast_support::sphere_scene(levels, 1024, sh)
     };
-    let opts = FastOptions::default();
+    let opts = FastOptions {
+        mixed_tiles: std::env::var_os("FAST_FRAME_MIXED_TILES").is_some_and(|v| v == "1"),
+        ..Default::default()
+    };
     let t = Instant::now();
     let prep = fast::Prepared::new(&s);
     let prepare_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -102,8 +108,13 @@ fn main() {
     let n = times.len();
     let median = (times[(n - 1) / 2] + times[n / 2]) / 2.0;
     println!(
-        "{ms:.2} ms per frame (mean; median {median:.2} ms, fastest {:.2} ms; {n} frames, {sh:?}, {} {} image, {} scene, {} triangles, {})",
+        "{ms:.2} ms per frame (mean; median {median:.2} ms, fastest {:.2} ms; {n} frames, {sh:?}{}, {} {} image, {} scene, {} triangles, {})",
         times[0],
+        if opts.mixed_tiles {
+            " (mixed tiles)"
+        } else {
+            ""
+        },
         if fresh { "fresh" } else { "reused" },
         if f32_image { "f32" } else { "f64" },
         if peer { "peer" } else { "our" },

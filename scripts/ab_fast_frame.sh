@@ -5,7 +5,11 @@
 # fastest runs (> 1: NEW is faster). A run's figure is its median frame where the binary prints
 # one (since 2026-12-21: a descheduled frame moves a run's mean, not its median), else its mean.
 # Extra arguments go to the example after the frame count, e.g. `phong`, `flat reused`,
-# `phong fresh peer`; RAYON_NUM_THREADS=1 in the environment times one thread.
+# `phong fresh peer`; RAYON_NUM_THREADS=1 in the environment times one thread. AB_OLD_ENV and
+# AB_NEW_ENV (space-separated VAR=value words) are set for the OLD and the NEW runs alone: with one
+# binary as both, they compare two settings of one build, e.g. the shading loops made for one kind
+# of tile against the general loop,
+#   AB_OLD_ENV=FAST_FRAME_MIXED_TILES=1 scripts/ab_fast_frame.sh /tmp/b /tmp/b 41 phong reused peer
 #
 #   cargo build --release --example fast_frame && cp target/release/examples/fast_frame /tmp/new
 #   scripts/ab_fast_frame.sh /tmp/old /tmp/new 5 phong
@@ -16,6 +20,8 @@ if [ $# -lt 3 ]; then
 fi
 old=$1 new=$2 reps=$3
 shift 3
+old_env=${AB_OLD_ENV:-}
+new_env=${AB_NEW_ENV:-}
 # "<mean> ms per frame (mean; median <median> ms, ..." or, from older builds, "<mean> ms per frame (":
 # the word after "median" (as scripts/side_by_side.py reads it), else the first.
 pick='{ for (i = 1; i < NF; i++) if ($i == "median") { print $(i + 1); exit } print $1 }'
@@ -32,12 +38,13 @@ for i in $(seq "$reps"); do
   # Which binary runs first alternates from pair to pair: timing one binary twice in each of 15
   # pairs, the first run was the faster by a median 1.2% (2026-12-21), a bias that a fixed
   # order puts wholly on one side.
+  # (The settings unquoted on purpose: each VAR=value word is one argument of `env`.)
   if [ $((i % 2)) -eq 1 ]; then
-    a=$("$tmp/old.$i" 15 "$@" | awk "$pick")
-    b=$("$tmp/new.$i" 15 "$@" | awk "$pick")
+    a=$(env $old_env "$tmp/old.$i" 15 "$@" | awk "$pick")
+    b=$(env $new_env "$tmp/new.$i" 15 "$@" | awk "$pick")
   else
-    b=$("$tmp/new.$i" 15 "$@" | awk "$pick")
-    a=$("$tmp/old.$i" 15 "$@" | awk "$pick")
+    b=$(env $new_env "$tmp/new.$i" 15 "$@" | awk "$pick")
+    a=$(env $old_env "$tmp/old.$i" 15 "$@" | awk "$pick")
   fi
   rm -f "$tmp/old.$i" "$tmp/new.$i"
   echo "$a $b"

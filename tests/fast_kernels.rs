@@ -112,6 +112,71 @@ fn each_specialisation_gives_the_general_kernels_image_bit_for_bit() {
     );
 }
 
+/// A sphere of four regions: Phong with material 0 (lower left), Phong with material 1 (lower
+/// right), Gouraud (top) and flat (a band at the bottom), so that some tiles hold one kind of
+/// triangle (Phong of one material, Gouraud) and the tiles on the regions' borders a mix.
+fn regions_scene() -> Scene {
+    let mut s = sphere_scene(4, 160, Shading::Phong);
+    let mut m = s.materials[0].clone();
+    m.name = "second".into();
+    m.kd = DVec3::new(0.2, 0.6, 0.9);
+    m.ks = DVec3::splat(0.8);
+    m.n = 7.0;
+    s.materials.push(m);
+    for t in &mut s.triangles {
+        let c = (t.p[0] + t.p[1] + t.p[2]) / 3.0;
+        t.material = usize::from(c.x > 0.2);
+        t.shading = if c.y > 0.3 {
+            Shading::Gouraud
+        } else if c.y < -0.7 {
+            Shading::Flat
+        } else {
+            Shading::Phong
+        };
+    }
+    s
+}
+
+#[test]
+fn each_tile_loop_gives_the_general_loops_image_bit_for_bit() {
+    // The shading phase takes a loop made for the tile when all its triangles are Phong-shaded
+    // with one material, or all Gouraud-shaded; `mixed_tiles` sends every tile through the
+    // general loop. In `cases()` each scene has one material and one shading mode, so every
+    // tile that holds a triangle takes the Phong loop (the Phong scenes) or the Gouraud loop
+    // (the Gouraud scenes); the flat scenes take the general loop either way.
+    let mixed = FastOptions {
+        mixed_tiles: true,
+        ..Default::default()
+    };
+    let opts = FastOptions::default();
+    for (name, s) in cases() {
+        let a = fast::render(&s, &mixed).unwrap();
+        let b = fast::render(&s, &opts).unwrap();
+        same_bits(&a, &b).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    // Tiles of each kind and mixed ones in one frame; also four samples per pixel (the loops run
+    // once per sample pass), and frames of a prepared scene (front faces first, hidden back faces
+    // skipped).
+    let mut s = regions_scene();
+    for spp in [1, 4] {
+        s.render.samples_per_pixel = spp;
+        let a = fast::render(&s, &mixed).unwrap();
+        same_bits(&a, &fast::render(&s, &opts).unwrap())
+            .unwrap_or_else(|e| panic!("{spp} spp: {e}"));
+        let p = fast::Prepared::new(&s);
+        same_bits(&p.render(&mixed).unwrap(), &p.render(&opts).unwrap())
+            .unwrap_or_else(|e| panic!("prepared, {spp} spp: {e}"));
+    }
+    // Not vacuous: the regions differ (the second material, and Gouraud against Phong, change
+    // the image).
+    let mut one = regions_scene();
+    for t in &mut one.triangles {
+        t.material = 0;
+    }
+    let a = fast::render(&regions_scene(), &opts).unwrap();
+    assert!(same_bits(&a, &fast::render(&one, &opts).unwrap()).is_err());
+}
+
 #[test]
 fn the_plan_names_what_is_skipped_and_why() {
     let s = sphere(

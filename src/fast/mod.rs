@@ -77,6 +77,11 @@ pub struct FastOptions {
     /// faces are skipped, instead of skipping whole the clusters of them that setup would drop
     /// ([`cluster`]; for tests and benchmarks: the two must give the same image).
     pub keep_clusters: bool,
+    /// Shade every tile with the general loop of the shading phase (any mix of shading modes and
+    /// materials), instead of the loop made for a tile whose triangles are all Phong-shaded with
+    /// one material or all Gouraud-shaded (for tests and benchmarks: the two must give the same
+    /// image).
+    pub mixed_tiles: bool,
     /// Worker threads (None: rayon's global pool).
     pub threads: Option<usize>,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).

@@ -128,6 +128,8 @@ pub struct Frame<'a> {
     pub draw_order: bool,
     /// Coverage counting: alpha counts the triangles covering each sample (no depth test).
     pub count: bool,
+    /// Every tile shaded by the general loop ([`FastOptions::mixed_tiles`](super::FastOptions)).
+    pub mixed_tiles: bool,
     pub background: [f32; 3],
     pub tiles_x: usize,
 }
@@ -356,7 +358,8 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 }
             }
             if !f.count {
-                match prepare_all(f, [x0, y0], s, buf) {
+                let kind = prepare_all(f, [x0, y0], s, buf);
+                match if f.mixed_tiles { TileKind::Mixed } else { kind } {
                     TileKind::Phong(mat) => shading::<S, R, A, PHONG_ONE>(f, [tw, th], mat, buf),
                     TileKind::Gouraud => shading::<S, R, A, GOURAUD_ONLY>(f, [tw, th], 0, buf),
                     TileKind::Mixed => shading::<S, R, A, MIXED>(f, [tw, th], 0, buf),

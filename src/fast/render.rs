@@ -598,6 +598,7 @@ fn render_inner<I: FastImage>(
         depth_test: plan.visibility == Visibility::ZBuffer && !count,
         draw_order: opts.draw_order,
         count,
+        mixed_tiles: opts.mixed_tiles,
         background: bg,
         tiles_x: tx,
     };
