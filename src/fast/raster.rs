@@ -1198,10 +1198,13 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// `K`: which triangles the tile holds ([`prepare_all`]'s [`TileKind`]). [`PHONG_ONE`]: all
 /// Phong-shaded with material `tile_mat`, so the merges test no shading mode and no change of
 /// material, and carry no flat or Gouraud colour (1.055-1.057x a Phong frame of the peer
-/// benchmark against c2074a1, 101 pairs twice). [`GOURAUD_ONLY`]: all Gouraud-shaded, so the
-/// merges test no shading mode and never reach the Phong code: no Phong attributes carried, no
-/// run waits (1.014-1.036x a Gouraud frame against 20241f1, seven runs of 61-101 pairs).
-/// [`MIXED`]: the general loop. The lanes see the same operations in each, so the same bits.
+/// benchmark against c2074a1, 101 pairs twice; 1.066-1.087x within one build against
+/// `FastOptions::mixed_tiles`, three runs of 21-41 pairs). [`GOURAUD_ONLY`]: all Gouraud-shaded,
+/// so the merges test no shading mode and never reach the Phong code: no Phong attributes
+/// carried, no run waits (1.014-1.036x a Gouraud frame against 20241f1, seven runs of 61-101
+/// pairs, but within one build 1.004-1.009x, two runs of 41: the cross-build runs overstated it).
+/// [`MIXED`]: the general loop, which every tile takes under `mixed_tiles`. The lanes see the
+/// same operations in each, so the same bits (`tests/fast_kernels.rs` compares the images).
 #[inline(always)]
 fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
     f: &Frame,
