@@ -113,8 +113,10 @@ fn each_specialisation_gives_the_general_kernels_image_bit_for_bit() {
 }
 
 /// A sphere of four regions: Phong with material 0 (lower left), Phong with material 1 (lower
-/// right), Gouraud (top) and flat (a band at the bottom), so that some tiles hold one kind of
-/// triangle (Phong of one material, Gouraud) and the tiles on the regions' borders a mix.
+/// right), Gouraud (top) and flat (a band at the bottom). At 160 x 160 (nine tiles) most tiles
+/// hold a mix; at least one holds Phong triangles of material 1 alone, where the Phong loop's
+/// material matters (a Phong loop that shaded with material 0 failed on this scene, while the
+/// one-material `cases()` cannot show it).
 fn regions_scene() -> Scene {
     let mut s = sphere_scene(4, 160, Shading::Phong);
     let mut m = s.materials[0].clone();
@@ -154,9 +156,9 @@ fn each_tile_loop_gives_the_general_loops_image_bit_for_bit() {
         let b = fast::render(&s, &opts).unwrap();
         same_bits(&a, &b).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
-    // Tiles of each kind and mixed ones in one frame; also four samples per pixel (the loops run
-    // once per sample pass), and frames of a prepared scene (front faces first, hidden back faces
-    // skipped).
+    // Mixed tiles and a Phong tile of the second material in one frame; also four samples per
+    // pixel (the loops run once per sample pass), and frames of a prepared scene (front faces
+    // first, hidden back faces skipped).
     let mut s = regions_scene();
     for spp in [1, 4] {
         s.render.samples_per_pixel = spp;
@@ -167,8 +169,8 @@ fn each_tile_loop_gives_the_general_loops_image_bit_for_bit() {
         same_bits(&p.render(&mixed).unwrap(), &p.render(&opts).unwrap())
             .unwrap_or_else(|e| panic!("prepared, {spp} spp: {e}"));
     }
-    // Not vacuous: the regions differ (the second material, and Gouraud against Phong, change
-    // the image).
+    // Not vacuous: the second material shows in the image, so shading its tiles with the first
+    // would be seen.
     let mut one = regions_scene();
     for t in &mut one.triangles {
         t.material = 0;
