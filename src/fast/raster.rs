@@ -1238,13 +1238,22 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
             let mut face = V8::splat([0.0; 3]);
             let mut phong = M8::NONE;
             let mut phong_mat = u32::MAX;
-            // Lanes still to shade, as bits. All lanes of one triangle go at once, so the lanes
-            // holding the next id are exactly `ids.eq(id)`.
-            let mut left_bits = left.bits();
-            while left_bits != 0 {
-                let id = ids.0[left_bits.trailing_zeros() as usize];
+            // The run's triangles in the order of their first lanes. In the general loop (which
+            // flat tiles take) from `first_lanes`, all found at once: a flat merge is a few
+            // selects, and finding each next triangle from the lanes the last one left had been
+            // the critical path. The other loops take the lowest lane still to shade, and all
+            // lanes of its id: their merges are long enough to hide that chain, and the extra
+            // work of `first_lanes` measured 0.95-1.006x a Phong frame and 0.994-0.997x a
+            // Gouraud one. The same triangles in the same order either way, so the same bits.
+            let mut todo = if K == MIXED {
+                first_lanes(ids, left).bits()
+            } else {
+                left.bits()
+            };
+            while todo != 0 {
+                let id = ids.0[todo.trailing_zeros() as usize];
                 let m = ids.eq(id);
-                left_bits &= !m.bits();
+                todo &= if K == MIXED { todo - 1 } else { !m.bits() };
                 let pr = &buf.prepared[id as usize];
                 // By reference: taken by value, LLVM copied the 108 bytes of attributes into
                 // registers and stack slots at every merge instead of broadcasting each
@@ -1409,6 +1418,36 @@ fn half(x: Fx<{ 2 * LANES }>, h: usize) -> F8 {
     let mut r = [0.0; LANES];
     r.copy_from_slice(&x.0[h * LANES..(h + 1) * LANES]);
     Fx(r)
+}
+
+/// The lanes of `left` whose id no earlier lane holds: each triangle of a run at its first lane.
+/// Walking these in lane order visits the triangles in the order that repeatedly taking the lowest
+/// lane not yet shaded (and all lanes of its id) would, so the merges and their results are the
+/// same. But the next triangle is found without waiting on the last one's lane mask: that chain
+/// (the id's load, its compare with the run and the mask as bits) had been the critical path of
+/// a run's merges, and most of a flat tile's shading loop.
+#[inline(always)]
+fn first_lanes(ids: U8, left: M8) -> M8 {
+    // LATER[j]: the lanes after lane j (a table: built in the loop, the masks were not folded).
+    const LATER: [M8; LANES] = {
+        let mut t = [Mx([0; LANES]); LANES];
+        let mut j = 0;
+        while j < LANES {
+            let mut l = j + 1;
+            while l < LANES {
+                t[j].0[l] = -1;
+                l += 1;
+            }
+            j += 1;
+        }
+        t
+    };
+    let mut seen = M8::NONE;
+    for (j, later) in LATER.iter().enumerate().take(LANES - 1) {
+        // Lanes after j that hold lane j's id.
+        seen = seen | (ids.eq(ids.0[j]) & *later);
+    }
+    left & !seen
 }
 
 /// Eight u32 lanes (triangle ids).
