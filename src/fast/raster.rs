@@ -1425,7 +1425,7 @@ fn half(x: Fx<{ 2 * LANES }>, h: usize) -> F8 {
 /// lane not yet shaded (and all lanes of its id) would, so the merges and their results are the
 /// same. But the next triangle is found without waiting on the last one's lane mask: that chain
 /// (the id's load, its compare with the run and the mask as bits) had been the critical path of
-/// a run's merges, and most of a flat tile's shading loop.
+/// a flat run's merges, and most of a flat tile's shading loop.
 #[inline(always)]
 fn first_lanes(ids: U8, left: M8) -> M8 {
     // LATER[j]: the lanes after lane j (a table: built in the loop, the masks were not folded).
