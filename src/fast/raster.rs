@@ -1548,3 +1548,44 @@ fn opaque<T>(p: *mut T) -> *mut T {
     }
     p
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The triangles in the order of the walk `first_lanes` replaced in the general loop: the
+    /// lowest lane still to shade, then all lanes of its id.
+    fn lowest_lane_walk(ids: U8) -> Vec<u32> {
+        let mut left = ids.ne(NONE).bits();
+        let mut order = Vec::new();
+        while left != 0 {
+            let id = ids.0[left.trailing_zeros() as usize];
+            left &= !ids.eq(id).bits();
+            order.push(id);
+        }
+        order
+    }
+
+    #[test]
+    fn first_lanes_visits_a_runs_triangles_as_the_lowest_lane_walk_does() {
+        // Every run of three triangles and empty lanes (4^8 patterns): each triangle once, in
+        // the same order.
+        for code in 0..4u32.pow(LANES as u32) {
+            let mut ids = [NONE; LANES];
+            for (l, id) in ids.iter_mut().enumerate() {
+                let d = code / 4u32.pow(l as u32) % 4;
+                if d < 3 {
+                    *id = 10 + d;
+                }
+            }
+            let ids = U8(ids);
+            let mut bits = first_lanes(ids, ids.ne(NONE)).bits();
+            let mut order = Vec::new();
+            while bits != 0 {
+                order.push(ids.0[bits.trailing_zeros() as usize]);
+                bits &= bits - 1;
+            }
+            assert_eq!(order, lowest_lane_walk(ids), "ids {:?}", ids.0);
+        }
+    }
+}
