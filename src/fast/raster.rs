@@ -1243,8 +1243,9 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
             // selects, and finding each next triangle from the lanes the last one left had been
             // the critical path. The other loops take the lowest lane still to shade, and all
             // lanes of its id: their merges are long enough to hide that chain, and the extra
-            // work of `first_lanes` measured 0.95-1.006x a Phong frame and 0.994-0.997x a
-            // Gouraud one. The same triangles in the same order either way, so the same bits.
+            // work of `first_lanes` measured 0.93-1.006x a Phong frame and 0.994-0.997x a
+            // Gouraud one (two versions, `benches/README.md`). The same triangles in the same
+            // order either way, so the same bits.
             let mut todo = if K == MIXED {
                 first_lanes(ids, left).bits()
             } else {
