@@ -492,6 +492,33 @@ fn frames_reuse_working_memory_without_carrying_anything_over() {
 }
 
 #[test]
+fn an_f32_images_rows_hold_each_channel_in_its_place() {
+    // The f32 image's row loop (eight pixels at a time on AVX2, then the rest one at a time)
+    // must put each channel and the background where the f64 image has them. A coloured
+    // background and a sphere that reaches the image's edges, so that covered and background
+    // pixels fall both in the 8-pixel groups and in the rest: 61 pixels wide is one tile of
+    // 7 groups and 5 left over, 67 two tiles, the second 3 pixels wide (no group at all).
+    let opts = FastOptions::default();
+    let mut img = phong_oracle::image_io::ImageF32::new(0, 0, [0.0; 4]);
+    for size in [61, 67] {
+        let mut s = sphere_scene(3, size, Shading::Phong);
+        s.camera.eye = DVec3::new(0.0, 0.0, 2.2);
+        s.render.background = DVec3::new(0.2, 0.4, 0.6);
+        let want = fast::render(&s, &opts).unwrap();
+        let (w, h) = (want.width as usize, want.height as usize);
+        let at = |x: usize, y: usize| want.pixels[y * w + x];
+        // The scene does what the comment says: the last 3 columns hold covered pixels (the
+        // middle row) and background ones (the corners); so do the first 8.
+        for x in [0, w - 3, w - 1] {
+            assert_eq!(at(x, h / 2)[3], 1.0, "{size}: ({x}, middle) is covered");
+            assert_eq!(at(x, 0)[3], 0.0, "{size}: ({x}, 0) is background");
+        }
+        fast::render_into_f32(&s, &opts, &mut img).unwrap();
+        same_bits(&want, &img.to_image()).unwrap_or_else(|e| panic!("{size}: {e}"));
+    }
+}
+
+#[test]
 fn an_f32_image_holds_the_f64_images_values() {
     // One sample per pixel: every value the fast path stores is an f32 result, so the f32 image
     // widens to the f64 image bit for bit (every case: flat, Gouraud, Phong, every effect set).

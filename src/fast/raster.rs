@@ -383,8 +383,8 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
         }
         // The last (or only) pass's buffers, or the sums over the passes.
         let found = match &mut out {
-            TileOut::F64(o) => write_tile(f, buf, o, [x0, tw, th], passes),
-            TileOut::F32(o) => write_tile(f, buf, o, [x0, tw, th], passes),
+            TileOut::F64(o) => write_tile::<_, AVX>(f, buf, o, [x0, tw, th], passes),
+            TileOut::F32(o) => write_tile::<_, AVX>(f, buf, o, [x0, tw, th], passes),
         };
         if let Some(i) = found {
             bad = Some(bad.map_or(i, |b| b.min(i)));
@@ -409,8 +409,10 @@ pub enum TileOut<'a> {
 /// image rows of its row of tiles): the colour of each covered sample or the background (one
 /// sample pass), the mean over `passes` passes (several), or the coverage counts. Returns the
 /// index in `out` of the first (row-major) pixel holding a non-finite value, if any.
+/// `AVX`: as in [`tile_row`]; a pixel type with an AVX2 row loop ([`OutPixel::row_avx2`]) then
+/// writes a one-pass tile's rows with it.
 #[inline(always)]
-fn write_tile<P: OutPixel>(
+fn write_tile<P: OutPixel, const AVX: bool>(
     f: &Frame,
     buf: &TileBuf,
     out: &mut [P],
@@ -467,6 +469,14 @@ fn write_tile<P: OutPixel>(
             &buf.col[2][t.clone()],
             &buf.id[t],
         );
+        #[cfg(target_arch = "x86_64")]
+        if AVX && !check {
+            // SAFETY: AVX is true only in the AVX2 entry point, which runs only on a CPU that
+            // has AVX2 (`Isa::detect`).
+            if unsafe { P::row_avx2(row, [r, g, b], id, bg) } {
+                continue;
+            }
+        }
         let px = |x: usize| {
             if id[x] != NONE {
                 [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
@@ -498,6 +508,19 @@ pub trait OutPixel: Copy + Send + Sync {
     /// `p` must be valid for writing one pixel and 16-byte aligned.
     #[cfg(target_arch = "x86_64")]
     unsafe fn stream(p: *mut Self, v: Self);
+    /// Writes one row of a one-pass tile, every value finite: pixel x is
+    /// `[r[x], g[x], b[x], 1]` where `id[x]` holds a triangle, else `[bg, 0]`, the values
+    /// [`write_tile`]'s portable loop writes, in the same bits. Returns false, having written
+    /// nothing, when this pixel type has no such loop or `dst` is not 16-byte aligned.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `col` and `id` hold at least `dst.len()` values.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> bool {
+        let _ = (dst, col, id, bg);
+        false
+    }
 }
 
 impl OutPixel for [f64; 4] {
@@ -531,6 +554,86 @@ impl OutPixel for [f32; 4] {
         // SAFETY: the pixel's four f32 at p are writable and 16-byte aligned (the caller's
         // promise).
         unsafe { _mm_stream_ps(p as *mut f32, _mm_set_ps(v[3], v[2], v[1], v[0])) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> bool {
+        if !(dst.as_ptr() as usize).is_multiple_of(16) {
+            return false;
+        }
+        // SAFETY: the CPU has AVX2 and the slices are long enough (the caller's promise); dst
+        // is 16-byte aligned (checked).
+        unsafe { f32_row_avx2(dst, col, id, bg) };
+        true
+    }
+}
+
+/// [`OutPixel::row_avx2`] for an f32 image: eight pixels at a time, the tile's planar colours
+/// and ids turned into RGBA pixels with in-register shuffles (a 4 x 4 transpose in each 128-bit
+/// half) and written as streaming stores; the last `dst.len() % 8` pixels one at a time. The
+/// portable loop put each pixel together from scalar loads (`vinsertps`) and converted the
+/// background from f64 every time; this one makes a Phong frame into an f32 image 1.056x faster
+/// (benches/README.md, 2026-12-22, sixth session). The values are copied, not computed, so they
+/// are the portable loop's bits (`tests/fast_kernels.rs`).
+///
+/// # Safety
+/// The CPU must have AVX2; `dst` is 16-byte aligned; `col` and `id` hold at least `dst.len()`
+/// values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn f32_row_avx2(dst: &mut [[f32; 4]], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) {
+    use std::arch::x86_64::*;
+    let n = dst.len();
+    assert!(col.iter().all(|c| c.len() >= n) && id.len() >= n);
+    let p = dst.as_mut_ptr() as *mut f32;
+    let none = _mm256_set1_epi32(NONE as i32);
+    let one = _mm256_set1_ps(1.0);
+    let bgv = [
+        _mm256_set1_ps(bg[0]),
+        _mm256_set1_ps(bg[1]),
+        _mm256_set1_ps(bg[2]),
+    ];
+    let mut x = 0;
+    while x + LANES <= n {
+        // SAFETY: x + 8 <= n, within every slice (asserted above); p + 4x is dst[x], 16-byte
+        // aligned, and the 32 f32 from there are dst[x..x + 8].
+        unsafe {
+            let empty = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+                _mm256_loadu_si256(id.as_ptr().add(x) as *const __m256i),
+                none,
+            ));
+            let [r, g, b] = [0, 1, 2]
+                .map(|k| _mm256_blendv_ps(_mm256_loadu_ps(col[k].as_ptr().add(x)), bgv[k], empty));
+            let a = _mm256_andnot_ps(empty, one);
+            // rg01 = [r0 g0 r1 g1 | r4 g4 r5 g5], and so on; then [r g b a] of pixels 0 and 4,
+            // 1 and 5, 2 and 6, 3 and 7.
+            let rg01 = _mm256_unpacklo_ps(r, g);
+            let rg23 = _mm256_unpackhi_ps(r, g);
+            let ba01 = _mm256_unpacklo_ps(b, a);
+            let ba23 = _mm256_unpackhi_ps(b, a);
+            let q = [
+                _mm256_shuffle_ps::<0x44>(rg01, ba01),
+                _mm256_shuffle_ps::<0xEE>(rg01, ba01),
+                _mm256_shuffle_ps::<0x44>(rg23, ba23),
+                _mm256_shuffle_ps::<0xEE>(rg23, ba23),
+            ];
+            let o = p.add(4 * x);
+            for (k, v) in q.iter().enumerate() {
+                _mm_stream_ps(o.add(4 * k), _mm256_castps256_ps128(*v));
+                _mm_stream_ps(o.add(16 + 4 * k), _mm256_extractf128_ps::<1>(*v));
+            }
+        }
+        x += LANES;
+    }
+    for x in x..n {
+        let v = if id[x] != NONE {
+            [col[0][x], col[1][x], col[2][x], 1.0]
+        } else {
+            [bg[0], bg[1], bg[2], 0.0]
+        };
+        // SAFETY: x < n; dst[x] is 16-byte aligned (dst is, and a pixel is 16 bytes).
+        unsafe { <[f32; 4]>::stream(dst.as_mut_ptr().add(x), v) };
     }
 }
 
