@@ -469,14 +469,6 @@ fn write_tile<P: OutPixel, const AVX: bool>(
             &buf.col[2][t.clone()],
             &buf.id[t],
         );
-        #[cfg(target_arch = "x86_64")]
-        if AVX && !check {
-            // SAFETY: AVX is true only in the AVX2 entry point, which runs only on a CPU that
-            // has AVX2 (`Isa::detect`).
-            if unsafe { P::row_avx2(row, [r, g, b], id, bg) } {
-                continue;
-            }
-        }
         let px = |x: usize| {
             if id[x] != NONE {
                 [r[x] as f64, g[x] as f64, b[x] as f64, 1.0]
@@ -484,6 +476,18 @@ fn write_tile<P: OutPixel, const AVX: bool>(
                 bgp
             }
         };
+        #[cfg(target_arch = "x86_64")]
+        if AVX && !check {
+            // SAFETY: AVX is true only in the AVX2 entry point, which runs only on a CPU that
+            // has AVX2 (`Isa::detect`).
+            let done = unsafe { P::row_avx2(row, [r, g, b], id, bg) };
+            if done > 0 {
+                // The rest of the row (fewer than 8 pixels) by the portable loop; every value
+                // is finite (`check` is false), so there is nothing to note.
+                write_pixels::<P, false>(&mut row[done..], |x| px(done + x));
+                continue;
+            }
+        }
         note(
             at,
             if check {
@@ -508,18 +512,19 @@ pub trait OutPixel: Copy + Send + Sync {
     /// `p` must be valid for writing one pixel and 16-byte aligned.
     #[cfg(target_arch = "x86_64")]
     unsafe fn stream(p: *mut Self, v: Self);
-    /// Writes one row of a one-pass tile, every value finite: pixel x is
-    /// `[r[x], g[x], b[x], 1]` where `id[x]` holds a triangle, else `[bg, 0]`, the values
-    /// [`write_tile`]'s portable loop writes, in the same bits. Returns false, having written
-    /// nothing, when this pixel type has no such loop or `dst` is not 16-byte aligned.
+    /// Writes the first pixels of one row of a one-pass tile, every value finite, in groups of
+    /// eight: pixel x is `[r[x], g[x], b[x], 1]` where `id[x]` holds a triangle, else `[bg, 0]`,
+    /// the values [`write_tile`]'s portable loop writes, in the same bits. Returns how many it
+    /// wrote (`dst.len()` rounded down to a multiple of 8; the caller writes the rest), or 0 when
+    /// this pixel type has no such loop or `dst` is not 16-byte aligned.
     ///
     /// # Safety
     /// The CPU must have AVX2; `col` and `id` hold at least `dst.len()` values.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> bool {
+    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> usize {
         let _ = (dst, col, id, bg);
-        false
+        0
     }
 }
 
@@ -557,24 +562,24 @@ impl OutPixel for [f32; 4] {
     }
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> bool {
+    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> usize {
         if !(dst.as_ptr() as usize).is_multiple_of(16) {
-            return false;
+            return 0;
         }
         // SAFETY: the CPU has AVX2 and the slices are long enough (the caller's promise); dst
         // is 16-byte aligned (checked).
-        unsafe { f32_row_avx2(dst, col, id, bg) };
-        true
+        unsafe { f32_row_avx2(dst, col, id, bg) }
     }
 }
 
 /// [`OutPixel::row_avx2`] for an f32 image: eight pixels at a time, the tile's planar colours
 /// and ids turned into RGBA pixels with in-register shuffles (a 4 x 4 transpose in each 128-bit
-/// half) and written as streaming stores; the last `dst.len() % 8` pixels one at a time. The
-/// portable loop put each pixel together from scalar loads (`vinsertps`) and converted the
-/// background from f64 every time; this one makes a Phong frame into an f32 image 1.056x faster
-/// (benches/README.md, 2026-12-22, sixth session). The values are copied, not computed, so they
-/// are the portable loop's bits (`tests/fast_kernels.rs`).
+/// half) and written as streaming stores. Returns how many pixels it wrote; the last
+/// `dst.len() % 8` are left to the caller's portable loop. That loop put each pixel together
+/// from scalar loads (`vinsertps`) and converted the background from f64 every time; this one
+/// makes a Phong frame into an f32 image 1.056x faster (benches/README.md, 2026-12-22, sixth
+/// session). The values are copied, not computed, so they are the portable loop's bits
+/// (`tests/fast_kernels.rs`).
 ///
 /// # Safety
 /// The CPU must have AVX2; `dst` is 16-byte aligned; `col` and `id` hold at least `dst.len()`
@@ -582,7 +587,7 @@ impl OutPixel for [f32; 4] {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn f32_row_avx2(dst: &mut [[f32; 4]], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) {
+unsafe fn f32_row_avx2(dst: &mut [[f32; 4]], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> usize {
     use std::arch::x86_64::*;
     let n = dst.len();
     assert!(col.iter().all(|c| c.len() >= n) && id.len() >= n);
@@ -626,15 +631,7 @@ unsafe fn f32_row_avx2(dst: &mut [[f32; 4]], col: [&[f32]; 3], id: &[u32], bg: [
         }
         x += LANES;
     }
-    for x in x..n {
-        let v = if id[x] != NONE {
-            [col[0][x], col[1][x], col[2][x], 1.0]
-        } else {
-            [bg[0], bg[1], bg[2], 0.0]
-        };
-        // SAFETY: x < n; dst[x] is 16-byte aligned (dst is, and a pixel is 16 bytes).
-        unsafe { <[f32; 4]>::stream(dst.as_mut_ptr().add(x), v) };
-    }
+    x
 }
 
 /// Writes `px(x)` to `dst[x]` for every x and, when `CHECK`, returns the first x whose value is
