@@ -1,11 +1,15 @@
 #!/usr/bin/env python3
 """Side by side: stock pyrender against the fast renderer on the same 81,920-triangle scene.
 
-    scripts/side_by_side.py [--fast BINARY] [--rounds N] [--modes phong,gouraud,flat] [--json]
+    scripts/side_by_side.py [--fast BINARY] [--rounds N] [--modes phong,gouraud,flat]
+                            [--image f64|f32] [--json]
 
 Each round runs `scripts/bench_pyrender.py --runs 10 --stock` (in the project's venv; its median
-frame) and then, for each mode, `examples/fast_frame -- 20 MODE reused peer` (its median frame),
-and takes the ratio pyrender / fast of that round. The machine is shared and its speed drifts
+frame) and then, for each mode, `examples/fast_frame -- 20 MODE reused peer IMAGE` (its median
+frame), and takes the ratio pyrender / fast of that round. IMAGE is the image the fast frames
+render into: `f64` (the default, 32 bytes a pixel, what `render --renderer fast` renders into) or
+`f32` (16 bytes a pixel, like the patched peer's RGBA32F read-back; stock pyrender reads back
+RGBA8 and a float depth, 8 bytes a pixel). The machine is shared and its speed drifts
 from second to second, so only measurements taken seconds apart are set against each other,
 and the summary is the median over rounds of those per-round ratios (with their range), not a
 ratio of separately taken medians. Both sides are medians of their frames: a descheduled frame
@@ -32,8 +36,8 @@ def pyrender_ms(python):
     return json.loads(line)["median_ms"]
 
 
-def fast_ms(binary, mode):
-    out = subprocess.run([binary, "20", mode, "reused", "peer"], check=True,
+def fast_ms(binary, mode, image):
+    out = subprocess.run([binary, "20", mode, "reused", "peer", image], check=True,
                          capture_output=True, text=True).stdout
     # "<mean> ms per frame (mean; median <median> ms, fastest <fastest> ms; ..."
     words = out.split()
@@ -50,6 +54,7 @@ def main():
     ap.add_argument("--fast", default=os.path.join(ROOT, "target", "release", "examples", "fast_frame"))
     ap.add_argument("--rounds", type=int, default=12)
     ap.add_argument("--modes", default="phong,gouraud,flat")
+    ap.add_argument("--image", default="f64", help="the fast frames' image: f64 (default) or f32")
     ap.add_argument("--json", action="store_true", help="one JSON object instead of the table")
     a = ap.parse_args()
     python = os.path.join(ROOT, ".venv", "bin", "python")
@@ -59,6 +64,8 @@ def main():
         fail(f"{a.fast}: no such binary; run `cargo build --release --example fast_frame`")
     if a.rounds < 1:
         fail(f"--rounds {a.rounds}: at least one round")
+    if a.image not in ("f64", "f32"):
+        fail(f"--image {a.image!r}: f64 or f32")
     modes = a.modes.split(",")
     for m in modes:
         if m not in ("phong", "gouraud", "flat"):
@@ -67,7 +74,7 @@ def main():
     for r in range(a.rounds):
         row = {"pyrender_ms": pyrender_ms(python)}
         for m in modes:
-            row[m] = fast_ms(a.fast, m)
+            row[m] = fast_ms(a.fast, m, a.image)
         rounds.append(row)
         if not a.json:
             cells = "  ".join(f"{m} {row[m]:.2f} ms ({row['pyrender_ms'] / row[m]:.1f}x)" for m in modes)
@@ -84,9 +91,10 @@ def main():
         }
     py = statistics.median(row["pyrender_ms"] for row in rounds)
     if a.json:
-        print(json.dumps({"rounds": rounds, "pyrender_median_ms": py, "modes": summary}))
+        print(json.dumps({"rounds": rounds, "pyrender_median_ms": py, "image": a.image,
+                          "modes": summary}))
         return
-    print(f"pyrender: median {py:.2f} ms over {len(rounds)} rounds")
+    print(f"pyrender: median {py:.2f} ms over {len(rounds)} rounds; fast frames into an {a.image} image")
     for m, s in summary.items():
         print(f"{m}: median {s['median_ms']:.2f} ms; x pyrender, per round: median {s['ratio_median']:.1f}x "
               f"(range {s['ratio_min']:.1f}-{s['ratio_max']:.1f}x), {s['rounds_at_30x']} of {len(rounds)} rounds at 30x or more")
