@@ -24,6 +24,9 @@
 //! - `FAST_FRAME_MIXED_TILES=1` in the environment: every tile shaded by the general loop
 //!   (`FastOptions::mixed_tiles`), to time the loops made for one kind of tile against it within
 //!   one binary (no difference of code placement between two builds).
+//! - `FAST_FRAME_UNSHARED=1` in the environment: each Gouraud triangle's vertices shaded on their
+//!   own (`FastOptions::unshared_vertices`), to time the vertex sharing of a prepared scene
+//!   (`fast::share`) within one binary.
 
 #[path = "../tests/fast_support/mod.rs"]
 mod fast_support;
@@ -64,6 +67,7 @@ fn main() {
     };
     let opts = FastOptions {
         mixed_tiles: std::env::var_os("FAST_FRAME_MIXED_TILES").is_some_and(|v| v == "1"),
+        unshared_vertices: std::env::var_os("FAST_FRAME_UNSHARED").is_some_and(|v| v == "1"),
         ..Default::default()
     };
     let t = Instant::now();
@@ -110,10 +114,11 @@ fn main() {
     println!(
         "{ms:.2} ms per frame (mean; median {median:.2} ms, fastest {:.2} ms; {n} frames, {sh:?}{}, {} {} image, {} scene, {} triangles, {})",
         times[0],
-        if opts.mixed_tiles {
-            " (mixed tiles)"
-        } else {
-            ""
+        match (opts.mixed_tiles, opts.unshared_vertices) {
+            (false, false) => "",
+            (true, false) => " (mixed tiles)",
+            (false, true) => " (unshared vertices)",
+            (true, true) => " (mixed tiles, unshared vertices)",
         },
         if fresh { "fresh" } else { "reused" },
         if f32_image { "f32" } else { "f64" },

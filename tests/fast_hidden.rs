@@ -13,7 +13,10 @@
 //!   that touches an edge between a front and a back face, in exact arithmetic);
 //! - skipping whole clusters of 64 back faces before setup (`fast::cluster`) changes nothing: the
 //!   image is the same bits as with every back face set up and dropped one by one
-//!   (`FastOptions::keep_clusters`).
+//!   (`FastOptions::keep_clusters`);
+//! - shading each vertex that Gouraud triangles share once per setup chunk (`fast::share`)
+//!   changes nothing: the image is the same bits as with each triangle's vertices shaded on their
+//!   own (`FastOptions::unshared_vertices`).
 
 mod fast_support;
 
@@ -410,6 +413,60 @@ proptest! {
         if let Err(e) = same_bits(&p.render(&keep).unwrap(), &prepared) {
             prop_assert!(false, "skipping whole clusters changed the image: {e}");
         }
+        let unshared = FastOptions { unshared_vertices: true, ..opts.clone() };
+        if let Err(e) = same_bits(&p.render(&unshared).unwrap(), &prepared) {
+            prop_assert!(false, "shading shared vertices once changed the image: {e}");
+        }
+    }
+}
+
+/// Shared vertices shaded once give the image of each triangle vertex shaded on its own, where
+/// sharing could go wrong: neighbouring triangles alternate between two materials (a vertex is
+/// shared only within one), some vertex normals are zero (shaded with each triangle's own face
+/// normal, so never shared), and the mesh spans several setup chunks (numbered on their own). The
+/// scene is drawn both as given and with every triangle overridden to Gouraud.
+#[test]
+fn shared_vertices_shaded_once_keep_the_image() {
+    let mut tris = fast_support::icosphere(5, DVec3::ZERO, 1.0, Shading::Gouraud);
+    for (i, t) in tris.iter_mut().enumerate() {
+        t.material = i % 2;
+        if i % 7 == 0 {
+            t.n[i % 3] = DVec3::ZERO;
+        }
+    }
+    let cam = camera(
+        DVec3::new(0.4, 0.9, 2.6),
+        DVec3::ZERO,
+        "fov_y_deg = 50",
+        160,
+        120,
+        0.1,
+    );
+    let mut s = scene_of(tris, &cam, Shading::Gouraud, None);
+    let mut other = s.materials[0].clone();
+    other.kd = DVec3::new(0.1, 0.5, 0.6);
+    other.ks = DVec3::new(0.9, 0.9, 0.2);
+    other.n = 5.0;
+    s.materials.push(other);
+    let p = Prepared::new(&s);
+    assert!(
+        s.triangles.len() > 4 * fast::render::CHUNK,
+        "several chunks"
+    );
+    for shading in [None, Some(Shading::Gouraud)] {
+        let opts = FastOptions {
+            shading,
+            ..FastOptions::default()
+        };
+        let unshared = FastOptions {
+            unshared_vertices: true,
+            ..opts.clone()
+        };
+        let shared = p.render(&opts).unwrap();
+        same_bits(&p.render(&unshared).unwrap(), &shared).unwrap();
+        // Not vacuous: the sphere covers a good part of the image.
+        let lit = shared.pixels.iter().filter(|px| px[3] == 1.0).count();
+        assert!(lit > 160 * 120 / 4, "{lit} pixels covered");
     }
 }
 
@@ -649,6 +706,12 @@ fn the_benchmark_sphere_keeps_its_image() {
             ..opts.clone()
         };
         same_bits(&p.render(&keep).unwrap(), &prepared).unwrap_or_else(|e| panic!("{mode:?}: {e}"));
+        let unshared = FastOptions {
+            unshared_vertices: true,
+            ..opts.clone()
+        };
+        same_bits(&p.render(&unshared).unwrap(), &prepared)
+            .unwrap_or_else(|e| panic!("{mode:?}: {e}"));
     }
 }
 

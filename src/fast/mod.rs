@@ -20,6 +20,9 @@
 //!   outside), found once per scene by [`Prepared`]; their back faces are dropped in setup.
 //! - [`cluster`]: runs of 64 triangles of such objects that setup would drop whole, proven from a
 //!   per-scene summary and skipped before the source pass reads them.
+//! - [`share`]: the triangle vertices that are one vertex (same position, normal and material),
+//!   found once per scene by [`Prepared`], so that a frame shades each Gouraud vertex once per
+//!   setup chunk.
 //! - [`simd`]: the 8-lane types, compiled for AVX2+FMA (chosen at run time) and a portable
 //!   fallback, which give the same bits.
 //!
@@ -44,6 +47,7 @@ pub mod plan;
 pub mod raster;
 pub mod render;
 pub mod setup;
+pub mod share;
 pub mod simd;
 pub mod solid;
 
@@ -82,6 +86,10 @@ pub struct FastOptions {
     /// one material or all Gouraud-shaded (for tests and benchmarks: the two must give the same
     /// image).
     pub mixed_tiles: bool,
+    /// Frames of a [`Prepared`] scene: shade each Gouraud triangle's three vertices on their
+    /// own, instead of once per vertex that triangles of a setup chunk share ([`share`]; for
+    /// tests and benchmarks: the two must give the same image).
+    pub unshared_vertices: bool,
     /// Worker threads (None: rayon's global pool).
     pub threads: Option<usize>,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).
@@ -130,7 +138,7 @@ pub fn render(scene: &Scene, opts: &FastOptions) -> Result<Image, FastError> {
 /// is 32 MiB of newly mapped pages, whose first-touch page faults cost as much as drawing.
 pub fn render_into(scene: &Scene, opts: &FastOptions, img: &mut Image) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
-    render::render_with(scene, &[], &[], opts, &p, false, img)
+    render::render_with(scene, render::Known::NOTHING, opts, &p, false, img)
 }
 
 /// [`render_into`] into an f32 image: the same values (the fast path computes in f32; only a
@@ -142,7 +150,7 @@ pub fn render_into_f32(
     img: &mut ImageF32,
 ) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
-    render::render_with(scene, &[], &[], opts, &p, false, img)
+    render::render_with(scene, render::Known::NOTHING, opts, &p, false, img)
 }
 
 /// A scene prepared for many frames: [`render()`] and its variants, with the objects whose back
@@ -153,8 +161,11 @@ pub fn render_into_f32(
 /// Its images have the same coverage as [`render()`]'s and the same colours except, rarely, at
 /// samples on a silhouette edge, where rounding decided between a front and a back face at equal
 /// depth (see [`solid`]). Whole clusters of back faces are skipped before setup reads them
-/// ([`cluster`]), with no change to the image. Preparing the 81,920-triangle sphere takes
-/// 30-55 ms, two or three of its frames (`cargo bench --bench fast -- prepare`).
+/// ([`cluster`]), with no change to the image, and each Gouraud vertex that triangles share is
+/// shaded once per setup chunk ([`share`]), with no change to the image either. Preparing the
+/// 81,920-triangle sphere takes 30-55 ms, two or three of its frames (`cargo bench --bench fast --
+/// prepare`); finding the shared vertices added 5-16 ms of it (`fast_frame`'s "prepared in", three
+/// runs each on 2026-12-23: 40-52 ms against 33-36 ms before).
 #[derive(Debug, Clone)]
 pub struct Prepared<'a> {
     scene: &'a Scene,
@@ -163,6 +174,8 @@ pub struct Prepared<'a> {
     certified: Vec<Option<Solid>>,
     /// Summaries of the certified objects' triangles, [`cluster::CLUSTER`] at a time.
     clusters: Vec<Option<cluster::Cluster>>,
+    /// The triangle vertices that share a vertex, per setup chunk ([`share`]).
+    shared: share::SharedVertices,
 }
 
 impl<'a> Prepared<'a> {
@@ -176,11 +189,13 @@ impl<'a> Prepared<'a> {
             .collect();
         let certified: Vec<Option<Solid>> = solids.iter().map(|s| s.ok()).collect();
         let clusters = cluster::clusters(&scene.triangles, &certified);
+        let shared = share::SharedVertices::of(&scene.triangles);
         Prepared {
             scene,
             solids,
             certified,
             clusters,
+            shared,
         }
     }
 
@@ -282,8 +297,12 @@ impl<'a> Prepared<'a> {
         img: &mut I,
     ) -> Result<(), FastError> {
         let p = plan::plan_to_render(self.scene, opts);
-        let (solids, clusters) = (&self.certified, &self.clusters);
-        render::render_with(self.scene, solids, clusters, opts, &p, false, img)
+        let known = render::Known {
+            solids: &self.certified,
+            clusters: &self.clusters,
+            shared: &self.shared,
+        };
+        render::render_with(self.scene, known, opts, &p, false, img)
     }
 }
 
@@ -296,6 +315,6 @@ pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, Fa
     s.render.samples_per_pixel = 1;
     let p = plan::plan_to_render(&s, opts);
     let mut img = Image::new(0, 0, [0.0; 4]);
-    render::render_with(&s, &[], &[], opts, &p, true, &mut img)?;
+    render::render_with(&s, render::Known::NOTHING, opts, &p, true, &mut img)?;
     Ok(img.pixels.iter().map(|p| p[3] as u32).collect())
 }

@@ -12,6 +12,7 @@ use super::kernels::{KernelId, MaterialF, Shader, shade};
 use super::plan::Plan;
 use super::raster::{Chunk, Frame, OutPixel, SourceTri, TILE, TileBuf, TileOut, tile_row};
 use super::setup::{BATCH, ClipVertex, View, setup_batch, setup_polygon};
+use super::share::SharedVertices;
 use super::simd::{F8, Isa, LANES, V8};
 use super::solid::Solid;
 use super::{FastError, FastOptions};
@@ -34,7 +35,13 @@ pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
 type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
 type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Shading, bool, &[bool], u64) -> (f64, bool);
-type ShadeFn = fn(&Scene, &Shader, &mut [SourceTri], Option<&[u64]>);
+type ShadeFn = fn(&Scene, &Shader, &mut [SourceTri], Drawn, Shared);
+
+/// A bit per source slot, set for the triangles setup kept, or None (all drawn).
+type Drawn<'a> = Option<&'a [u64]>;
+
+/// A chunk's shared vertices ([`SharedVertices::chunk`]), or None.
+type Shared<'a> = Option<(&'a [u32], usize)>;
 
 /// The kernel-specialised entry points for one (kernel, ISA) pair: the tiles and the vertex and
 /// face shading.
@@ -53,14 +60,14 @@ macro_rules! entry {
         }
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
-        fn shade_avx2(sc: &Scene, sh: &Shader, out: &mut [SourceTri], drawn: Option<&[u64]>) {
-            shade_sources::<$s, $r, $a>(sc, sh, out, drawn)
+        fn shade_avx2(sc: &Scene, sh: &Shader, o: &mut [SourceTri], d: Drawn, v: Shared) {
+            shade_sources::<$s, $r, $a>(sc, sh, o, d, v)
         }
         fn tile_portable(f: &Frame, ty: usize, out: TileOut, b: &mut TileBuf) -> Option<usize> {
             tile_row::<$s, $r, $a, false>(f, ty, out, b)
         }
-        fn shade_portable(sc: &Scene, sh: &Shader, out: &mut [SourceTri], drawn: Option<&[u64]>) {
-            shade_sources::<$s, $r, $a>(sc, sh, out, drawn)
+        fn shade_portable(sc: &Scene, sh: &Shader, o: &mut [SourceTri], d: Drawn, v: Shared) {
+            shade_sources::<$s, $r, $a>(sc, sh, o, d, v)
         }
         match $isa {
             #[cfg(target_arch = "x86_64")]
@@ -68,7 +75,7 @@ macro_rules! entry {
                 // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and
                 // ("fma") returned true.
                 tile_row: |f, ty, out, b| unsafe { tile_avx2(f, ty, out, b) },
-                shade: |sc, sh, out, d| unsafe { shade_avx2(sc, sh, out, d) },
+                shade: |sc, sh, out, d, v| unsafe { shade_avx2(sc, sh, out, d, v) },
             },
             _ => Entry {
                 tile_row: tile_portable,
@@ -99,8 +106,13 @@ fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
-/// Shading requests, batched: (slot in `out`, colour slot, position, normal).
+/// Shading requests, batched: (slot in `out`, colour slot, position, normal), or for a shared
+/// vertex (its index among the chunk's distinct vertices, [`VERTEX`], position, normal).
 type Batch = Vec<(usize, usize, [f32; 3], [f32; 3])>;
+
+/// The colour slot of a batched request for a shared vertex (its colour goes to the chunk's
+/// vertex colours, not to a source triangle).
+const VERTEX: usize = 3;
 
 /// Shades a batch of up to eight vertex or face requests of material `mat` with the
 /// specialised kernel and stores the colours (a function, not a closure, so that it is
@@ -111,6 +123,7 @@ fn flush<const S: u8, const R: bool, const A: bool>(
     batch: &mut Batch,
     mat: u32,
     out: &mut [SourceTri],
+    vertex_colours: &mut [[f32; 3]],
 ) {
     if batch.is_empty() {
         return;
@@ -128,7 +141,12 @@ fn flush<const S: u8, const R: bool, const A: bool>(
     let m: &MaterialF = &sh.materials[mat as usize];
     let c: [F8; 3] = shade::<S, R, A, LANES>(sh, m, p, n, V8::splat([0.0, 0.0, 1.0]));
     for (l, &(slot, cs, _, _)) in batch.iter().enumerate() {
-        out[slot].colour[cs] = [c[0].0[l], c[1].0[l], c[2].0[l]];
+        let colour = [c[0].0[l], c[1].0[l], c[2].0[l]];
+        if cs == VERTEX {
+            vertex_colours[slot] = colour;
+        } else {
+            out[slot].colour[cs] = colour;
+        }
     }
     batch.clear();
 }
@@ -195,14 +213,25 @@ fn prepare(
 /// The colours of the flat and Gouraud triangles among `out` (built by [`prepare`]), shaded eight
 /// requests at a time by the specialised kernel; `drawn`: a bit per slot, set for the triangles
 /// setup kept (the others are never drawn, so their colours are never read: for a closed mesh
-/// with hidden back faces that is half the vertices; `None`: all).
+/// with hidden back faces that is half the vertices; `None`: all). `shared`: the chunk's shared
+/// vertices ([`SharedVertices`]): a Gouraud vertex is then shaded once, at its first drawn use,
+/// and its other uses take that colour (the same request, so the same bits); None: each triangle
+/// vertex is shaded on its own.
 #[inline(always)]
 fn shade_sources<const S: u8, const R: bool, const A: bool>(
     scene: &Scene,
     sh: &Shader,
     out: &mut [SourceTri],
-    drawn: Option<&[u64]>,
+    drawn: Drawn,
+    shared: Shared,
 ) {
+    // Per distinct vertex, whether it is shaded (or waits in the batch), and its colour; and the
+    // Gouraud slots whose colours are the vertices' (in a compact array, read in cache: copied
+    // from the giving triangle instead, the scattered reads showed in `perf annotate`).
+    let distinct = shared.map_or(0, |(_, n)| n);
+    let mut seen = vec![false; distinct];
+    let mut vertex_colours = vec![[0.0f32; 3]; distinct];
+    let mut from_vertices: Vec<u32> = Vec::new();
     // Shading requests: (slot in `out`, colour slot, position, normal), batched by material.
     let provoking = scene.render.flat_color == FlatColor::ProvokingVertex;
     let mut batch: Batch = Vec::with_capacity(LANES);
@@ -238,17 +267,41 @@ fn shade_sources<const S: u8, const R: bool, const A: bool>(
                 3
             }
         };
+        let ids = shared.filter(|_| count == 3).map(|(ids, _)| ids);
+        if ids.is_some() {
+            from_vertices.push(slot as u32);
+        }
         for &(cs, p, n) in &requests[..count] {
+            // The request's destination: the shared vertex's colour, or the slot's own.
+            let (dst, dcs) = match ids {
+                Some(ids) => {
+                    let u = ids[3 * slot + cs] as usize;
+                    if seen[u] {
+                        continue;
+                    }
+                    seen[u] = true;
+                    (u, VERTEX)
+                }
+                None => (slot, cs),
+            };
             // One vertex normal evaluated alone: the face normal where it has zero length.
             let n = if n == [0.0; 3] { s.face } else { n };
             if s.material != batch_mat || batch.len() == LANES {
-                flush::<S, R, A>(sh, &mut batch, batch_mat, out);
+                flush::<S, R, A>(sh, &mut batch, batch_mat, out, &mut vertex_colours);
                 batch_mat = s.material;
             }
-            batch.push((slot, cs, p, n));
+            batch.push((dst, dcs, p, n));
         }
     }
-    flush::<S, R, A>(sh, &mut batch, batch_mat, out);
+    flush::<S, R, A>(sh, &mut batch, batch_mat, out, &mut vertex_colours);
+    if let Some((ids, _)) = shared {
+        for &slot in &from_vertices {
+            let slot = slot as usize;
+            for j in 0..3 {
+                out[slot].colour[j] = vertex_colours[ids[3 * slot + j] as usize];
+            }
+        }
+    }
 }
 
 /// The range check's measure of a camera-relative point: its largest coordinate magnitude.
@@ -369,13 +422,33 @@ impl FastImage for ImageF32 {
     }
 }
 
-/// Renders with the given plan (see [`super::render`]); `solids`: the certificates of
-/// [`super::Prepared`], one per object (empty: none); `clusters`: its cluster summaries, one per
-/// [`CLUSTER`] triangles (empty: none).
+/// What a [`super::Prepared`] scene knows about its triangles, found once per scene: the
+/// objects' certificates ([`Solid`], one per object or none), the clusters of back faces
+/// ([`Cluster`]) and the shared vertices ([`SharedVertices`]). [`Known::NOTHING`]: a plain scene.
+#[derive(Clone, Copy)]
+pub(crate) struct Known<'a> {
+    pub solids: &'a [Option<Solid>],
+    pub clusters: &'a [Option<Cluster>],
+    pub shared: &'a SharedVertices,
+}
+
+static NO_SHARED: SharedVertices = SharedVertices {
+    ids: Vec::new(),
+    counts: Vec::new(),
+};
+
+impl Known<'_> {
+    pub const NOTHING: Known<'static> = Known {
+        solids: &[],
+        clusters: &[],
+        shared: &NO_SHARED,
+    };
+}
+
+/// Renders with the given plan (see [`super::render`]), with what `known` holds of the scene.
 pub(crate) fn render_with<I: FastImage>(
     scene: &Scene,
-    solids: &[Option<Solid>],
-    clusters: &[Option<Cluster>],
+    known: Known,
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
@@ -416,8 +489,8 @@ pub(crate) fn render_with<I: FastImage>(
             .num_threads(n.max(1))
             .build()
             .map_err(|e| FastError::Threads(e.to_string()))?
-            .install(|| render_inner(scene, solids, clusters, opts, plan, count, &mut *img)),
-        None => render_inner(scene, solids, clusters, opts, plan, count, img),
+            .install(|| render_inner(scene, known, opts, plan, count, &mut *img)),
+        None => render_inner(scene, known, opts, plan, count, img),
     }
     .map_err(|verts| out_of_range(verts.max(lights_far)))?;
     if let Some(i) = bad {
@@ -437,13 +510,17 @@ pub(crate) fn render_with<I: FastImage>(
 /// image is then left as it was).
 fn render_inner<I: FastImage>(
     scene: &Scene,
-    solids: &[Option<Solid>],
-    clusters: &[Option<Cluster>],
+    known: Known,
     opts: &FastOptions,
     plan: &Plan,
     count: bool,
     img: &mut I,
 ) -> Result<Option<usize>, f64> {
+    let Known {
+        solids,
+        clusters,
+        shared,
+    } = known;
     let effects = &plan.effects;
     let shader = Shader::new(scene, effects, opts.force_general);
     let e = entry(plan.kernel, plan.isa);
@@ -493,6 +570,13 @@ fn render_inner<I: FastImage>(
         Vec::new()
     };
     let skip_of = |c: usize| skip.get(c).copied().unwrap_or(0);
+    let shared_of = |c: usize| {
+        if opts.unshared_vertices {
+            None
+        } else {
+            shared.chunk(c)
+        }
+    };
     let sources_fn = prepare_fn(plan.isa);
     let prep = |c: usize, out: &mut [SourceTri]| {
         sources_fn(scene, c * CHUNK, out, ov, has_ov, &hidden, skip_of(c))
@@ -517,7 +601,7 @@ fn render_inner<I: FastImage>(
                             let slot = t.source as usize - c * CHUNK;
                             drawn[slot / 64] |= 1 << (slot % 64);
                         }
-                        (e.shade)(scene, &shader, out, Some(&drawn));
+                        (e.shade)(scene, &shader, out, Some(&drawn), shared_of(c));
                     }
                 }
                 far
@@ -531,7 +615,7 @@ fn render_inner<I: FastImage>(
             .map(|(c, out)| {
                 let (far, vertex_shaded) = prep(c, out);
                 if vertex_shaded && far <= MAX_RELATIVE_COORD {
-                    (e.shade)(scene, &shader, out, None);
+                    (e.shade)(scene, &shader, out, None, shared_of(c));
                 }
                 far
             })
