@@ -227,7 +227,8 @@ fn shade_sources<const S: u8, const R: bool, const A: bool>(
 ) {
     // Per distinct vertex, whether it is shaded (or waits in the batch), and its colour; and the
     // Gouraud slots whose colours are the vertices' (in a compact array, read in cache: copied
-    // from the giving triangle instead, the scattered reads showed in `perf annotate`).
+    // from the giving triangle's slot instead, the scattered reads were the function's hottest
+    // line in `perf report --sort srcline`).
     let distinct = shared.map_or(0, |(_, n)| n);
     let mut seen = vec![false; distinct];
     let mut vertex_colours = vec![[0.0f32; 3]; distinct];
