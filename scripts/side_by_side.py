@@ -54,7 +54,8 @@ def main():
     ap.add_argument("--fast", default=os.path.join(ROOT, "target", "release", "examples", "fast_frame"))
     ap.add_argument("--rounds", type=int, default=12)
     ap.add_argument("--modes", default="phong,gouraud,flat")
-    ap.add_argument("--image", default="f64", help="the fast frames' image: f64 (default) or f32")
+    ap.add_argument("--image", default="f64", choices=["f64", "f32"],
+                    help="the fast frames' image (default f64)")
     ap.add_argument("--json", action="store_true", help="one JSON object instead of the table")
     a = ap.parse_args()
     python = os.path.join(ROOT, ".venv", "bin", "python")
@@ -64,8 +65,6 @@ def main():
         fail(f"{a.fast}: no such binary; run `cargo build --release --example fast_frame`")
     if a.rounds < 1:
         fail(f"--rounds {a.rounds}: at least one round")
-    if a.image not in ("f64", "f32"):
-        fail(f"--image {a.image!r}: f64 or f32")
     modes = a.modes.split(",")
     for m in modes:
         if m not in ("phong", "gouraud", "flat"):

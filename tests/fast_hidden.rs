@@ -453,6 +453,15 @@ fn shared_vertices_shaded_once_keep_the_image() {
         s.triangles.len() > 4 * fast::render::CHUNK,
         "several chunks"
     );
+    // Not vacuous: most triangle vertices share a vertex (an icosphere's vertex is in six
+    // triangles, and within one material in three).
+    let share = fast::share::SharedVertices::of(&s.triangles);
+    let distinct: u32 = share.counts.iter().sum();
+    assert!(
+        2 * (distinct as usize) < share.ids.len(),
+        "{distinct} distinct vertices of {} triangle vertices",
+        share.ids.len()
+    );
     for shading in [None, Some(Shading::Gouraud)] {
         let opts = FastOptions {
             shading,
@@ -464,7 +473,9 @@ fn shared_vertices_shaded_once_keep_the_image() {
         };
         let shared = p.render(&opts).unwrap();
         same_bits(&p.render(&unshared).unwrap(), &shared).unwrap();
-        // Not vacuous: the sphere covers a good part of the image.
+        // Not vacuous: the sphere covers a good part of the image. Its radius 1 seen from
+        // |eye| = 2.78 spans asin(1 / 2.78) = 21 degrees, tan(21) / tan(25) = 0.82 of the
+        // 60-pixel half height: ~49 pixels, ~7,500 pixels of the 19,200 (a quarter is 4,800).
         let lit = shared.pixels.iter().filter(|px| px[3] == 1.0).count();
         assert!(lit > 160 * 120 / 4, "{lit} pixels covered");
     }

@@ -102,7 +102,7 @@ fn entry(k: KernelId, isa: Isa) -> Entry {
     }
 }
 
-fn f3(v: DVec3) -> [f32; 3] {
+pub(super) fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 

@@ -16,7 +16,7 @@
 //! within a setup chunk ([`super::render::CHUNK`] triangles), because a frame shades each chunk
 //! in its own parallel task: a vertex on a chunk boundary is shaded once in each chunk.
 
-use super::render::CHUNK;
+use super::render::{CHUNK, f3};
 use crate::scene::Triangle;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -67,7 +67,7 @@ fn chunk_ids(tris: &[Triangle]) -> (Vec<u32>, u32) {
         for j in 0..3 {
             let n = t.n[j];
             // The frame's test for "no vertex normal" (the f32 normal compared with zero).
-            let zero = [n.x as f32, n.y as f32, n.z as f32] == [0.0f32; 3];
+            let zero = f3(n) == [0.0f32; 3];
             let id = if zero {
                 None
             } else {
