@@ -671,6 +671,8 @@ pub fn setup_batch<const AVX: bool>(
         finite[l] = lp.iter().flatten().all(|x| x.is_finite());
     }
     const E: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    // The vertices' source barycentrics: as given, and with vertices 1 and 2 swapped (front).
+    static BARY: [[[f32; 3]; 3]; 2] = [E, [E[0], E[2], E[1]]];
     for l in 0..n {
         let src = &sources[l];
         let (source, mode) = ((first + l) as u32, src.shading);
@@ -692,7 +694,9 @@ pub fn setup_batch<const AVX: bool>(
         if fate[l] == 0 || !keep[l] || !finite[l] || (src.hidden_back && !front) {
             continue;
         }
-        let bary = if front { [E[0], E[2], E[1]] } else { E };
+        // From a static table, not a local array: the local was assembled on the stack with
+        // narrow stores and read back with wider loads (store-to-load forwarding failed).
+        let bary = &BARY[front as usize];
         // Written field by field into the vector's memory: built whole, the triangle was a stack
         // temporary assembled from stores of several widths and then copied with wide loads,
         // which stalled (store-to-load forwarding fails on such loads); `perf annotate` showed it
