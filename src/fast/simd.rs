@@ -179,9 +179,29 @@ impl<const N: usize> Mx<N> {
         self.0.iter().fold(-1, |a, &b| a & b) == -1
     }
 
-    /// Bit i set where lane i is (a `movemask`).
+    /// Bit i set where lane i is (a `movemask`): the sign bit of each lane.
+    ///
+    /// On x86_64 four lanes at a time by SSE2's `movmskps` (part of the baseline, so legal in
+    /// the portable build too). Written as a loop of shifts, LLVM reduced the lanes through a
+    /// tree of shuffles and ors, about a dozen instructions per call (`callgrind`, 2026-12-23).
     #[inline(always)]
     pub fn bits(self) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if N.is_multiple_of(4) {
+            use std::arch::x86_64::{_mm_castsi128_ps, _mm_loadu_si128, _mm_movemask_ps};
+            let mut b = 0;
+            for c in 0..N / 4 {
+                // SAFETY: SSE2 is part of x86_64; lanes 4c..4c + 4 are in bounds (N is a
+                // multiple of 4) and the load is unaligned.
+                let m = unsafe {
+                    _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(
+                        self.0.as_ptr().add(4 * c).cast(),
+                    )))
+                };
+                b |= (m as u32) << (4 * c);
+            }
+            return b;
+        }
         let mut b = 0;
         for i in 0..N {
             b |= ((self.0[i] as u32) >> 31) << i;
@@ -547,6 +567,39 @@ impl Isa {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Bit i of `bits` is the sign bit of lane i, for any lane values (not only the 0 / -1 of
+    /// a mask), in the movmskps path (8 and 16 lanes) and the loop (3 lanes).
+    #[test]
+    fn bits_are_the_lanes_sign_bits() {
+        fn check<const N: usize>(lanes: [i32; N]) {
+            let mut want = 0u32;
+            for (i, &v) in lanes.iter().enumerate() {
+                if v < 0 {
+                    want |= 1 << i;
+                }
+            }
+            assert_eq!(Mx(lanes).bits(), want, "lanes {lanes:?}");
+        }
+        // Random lane values of any bits (a small xorshift), then every mask pattern of eight
+        // lanes, then the extremes.
+        let mut x = 0x9e37_79b9u32;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x as i32
+        };
+        for _ in 0..4096 {
+            check::<8>(std::array::from_fn(|_| next()));
+            check::<16>(std::array::from_fn(|_| next()));
+            check::<3>(std::array::from_fn(|_| next()));
+        }
+        for pattern in 0..256u32 {
+            check::<8>(std::array::from_fn(|i| -((pattern >> i & 1) as i32)));
+        }
+        check::<8>([i32::MIN, i32::MAX, 0, -1, 1, i32::MIN + 1, -2, 2]);
+    }
 
     #[test]
     fn pow_matches_powf_within_its_bound() {
