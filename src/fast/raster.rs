@@ -828,7 +828,6 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
         step_x: 0,
         step_y: 0,
     }; 3];
-    let mut lane_e = [I8::splat(0); 3];
     for e in 0..3 {
         let a = t.v[e];
         let b = t.v[(e + 1) % 3];
@@ -841,12 +840,20 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
             step_x: -dy * SUBPIXEL * k,
             step_y: dx * SUBPIXEL * k,
         };
-        let mut o = [0i64; LANES];
-        for i in 1..LANES {
-            o[i] = o[i - 1] + edges[e].step_x;
-        }
-        lane_e[e] = I8(o);
     }
+    // The 64-bit edge values' offsets over a row's eight lanes, for the paths that use them:
+    // found only there, since the common path (a narrow triangle whose values fit in 32 bits,
+    // in the AVX2 build) does not (`callgrind` counted these ramps at ~1.4% of the tile
+    // function's instructions when every call found them).
+    let lane_offsets = || {
+        edges.map(|edge| {
+            let mut o = [0i64; LANES];
+            for i in 1..LANES {
+                o[i] = o[i - 1] + edge.step_x;
+            }
+            I8(o)
+        })
+    };
     // Depth key plane: (c + a x + b y) as f32 + lane offset.
     let [kc, ka, kb] = plane_at(f, t, 3, org, s);
     let klane = F8::ramp(0.0, ka as f32);
@@ -924,6 +931,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
             }
             return;
         }
+        let lane_e = lane_offsets();
         for y in ly0..=ly1 {
             let mut cov = valid_x;
             for e in 0..3 {
@@ -935,6 +943,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
         return;
     }
 
+    let lane_e = lane_offsets();
     let bx0 = (lx0 as usize / BLOCK) * BLOCK;
     let by0 = (ly0 / BLOCK) * BLOCK;
     let mut by = by0;
