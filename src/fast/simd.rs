@@ -183,7 +183,8 @@ impl<const N: usize> Mx<N> {
     ///
     /// On x86_64 four lanes at a time by SSE2's `movmskps` (part of the baseline, so legal in
     /// the portable build too). Written as a loop of shifts, LLVM reduced the lanes through a
-    /// tree of shuffles and ors, about a dozen instructions per call (`callgrind`, 2026-12-23).
+    /// tree of compares, shuffles and ors, about a dozen instructions per call (`perf annotate`;
+    /// `callgrind` counted the line at 24.8 million instructions in six frames, 2026-12-23).
     #[inline(always)]
     pub fn bits(self) -> u32 {
         #[cfg(target_arch = "x86_64")]
