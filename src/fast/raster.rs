@@ -217,10 +217,11 @@ struct Edge {
 /// A triangle's shading data for one tile and sample pass.
 #[derive(Clone, Copy)]
 struct Prepared {
-    /// Planes Q, U1, U2 at tile-local pixel (x, y): (c + a x + b y) as f32 + lane offset.
-    pc: [f64; 3],
-    pa: [f64; 3],
-    pb: [f64; 3],
+    /// Planes Q, U1, U2 at tile-local pixel (x, y): (c + a x + b y) as f32 + lane offset. A
+    /// fourth, zero entry pads each to one 4-lane f64 vector ([`planes_avx2`]).
+    pc: [f64; 4],
+    pa: [f64; 4],
+    pb: [f64; 4],
     lane: [F8; 3],
     /// (A0, A1 - A0, A2 - A0) of colour, position and normal at the raster vertices.
     attrs: [[[f32; 3]; 3]; 3],
@@ -233,9 +234,9 @@ impl Prepared {
     /// A flat triangle's shading data: its one colour (in `attrs[0][0]`), no planes.
     fn flat(colour: [f32; 3], face: [f32; 3], material: u32) -> Prepared {
         Prepared {
-            pc: [0.0; 3],
-            pa: [0.0; 3],
-            pb: [0.0; 3],
+            pc: [0.0; 4],
+            pa: [0.0; 4],
+            pb: [0.0; 4],
             lane: [F8::ZERO; 3],
             attrs: [[colour, [0.0; 3], [0.0; 3]], [[0.0; 3]; 3], [[0.0; 3]; 3]],
             face,
@@ -360,9 +361,11 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
             if !f.count {
                 let kind = prepare_all(f, [x0, y0], s, buf);
                 match if f.mixed_tiles { TileKind::Mixed } else { kind } {
-                    TileKind::Phong(mat) => shading::<S, R, A, PHONG_ONE>(f, [tw, th], mat, buf),
-                    TileKind::Gouraud => shading::<S, R, A, GOURAUD_ONLY>(f, [tw, th], 0, buf),
-                    TileKind::Mixed => shading::<S, R, A, MIXED>(f, [tw, th], 0, buf),
+                    TileKind::Phong(mat) => {
+                        shading::<S, R, A, PHONG_ONE, AVX>(f, [tw, th], mat, buf)
+                    }
+                    TileKind::Gouraud => shading::<S, R, A, GOURAUD_ONLY, AVX>(f, [tw, th], 0, buf),
+                    TileKind::Mixed => shading::<S, R, A, MIXED, AVX>(f, [tw, th], 0, buf),
                 }
             }
             if passes > 1 {
@@ -1225,9 +1228,9 @@ fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared
     if t.mode == Shading::Flat {
         return Prepared::flat(src.colour[0], src.face, src.material);
     }
-    let mut pc = [0.0; 3];
-    let mut pa = [0.0; 3];
-    let mut pb = [0.0; 3];
+    let mut pc = [0.0; 4];
+    let mut pa = [0.0; 4];
+    let mut pb = [0.0; 4];
     let mut lane = [F8::ZERO; 3];
     for i in 0..3 {
         [pc[i], pa[i], pb[i]] = plane_at(f, t, i, org, s);
@@ -1315,7 +1318,7 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// [`MIXED`]: the general loop, which every tile takes under `mixed_tiles`. The lanes see the
 /// same operations in each, so the same bits (`tests/fast_kernels.rs` compares the images).
 #[inline(always)]
-fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
+fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bool>(
     f: &Frame,
     size: [usize; 2],
     tile_mat: u32,
@@ -1376,13 +1379,10 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
                     }
                     continue;
                 }
-                let plane = |i: usize| {
-                    F8::splat((pr.pc[i] + pr.pa[i] * bx as f64 + pr.pb[i] * y as f64) as f32)
-                        + pr.lane[i]
-                };
-                let inv_q = F8::ONE / plane(0);
-                let b1 = (plane(1) * inv_q).max(F8::ZERO).min(F8::ONE);
-                let b2 = (plane(2) * inv_q).max(F8::ZERO).min(F8::ONE);
+                let [q, u1, u2] = planes::<AVX>(pr, bx, y);
+                let inv_q = F8::ONE / q;
+                let b1 = (u1 * inv_q).max(F8::ZERO).min(F8::ONE);
+                let b2 = (u2 * inv_q).max(F8::ZERO).min(F8::ONE);
                 let lerp1 = |a: &[[f32; 3]; 3], c: usize| {
                     F8::splat(a[0][c]) + b1 * F8::splat(a[1][c]) + b2 * F8::splat(a[2][c])
                 };
@@ -1469,6 +1469,55 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8>(
     buf.non_finite = non_finite.any();
 }
 
+/// The planes Q, U1, U2 of `pr` over the run whose first pixel is tile-local (bx, y): each
+/// `(c + a bx + b y)` in f64, rounded to f32 and broadcast, plus its lane offsets.
+#[inline(always)]
+fn planes<const AVX: bool>(pr: &Prepared, bx: usize, y: usize) -> [F8; 3] {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: AVX is true only in the AVX2 entry point, which runs only after the CPU was
+        // found to have AVX2 (`Isa::detect`).
+        return unsafe { planes_avx2(pr, bx as f64, y as f64) };
+    }
+    let plane = |i: usize| {
+        F8::splat((pr.pc[i] + pr.pa[i] * bx as f64 + pr.pb[i] * y as f64) as f32) + pr.lane[i]
+    };
+    [plane(0), plane(1), plane(2)]
+}
+
+/// [`planes`] with AVX2 instructions: the three planes' f64 values as one 4-lane vector (the
+/// same multiplications and additions in the same order, so the same bits), rounded together
+/// and each lane broadcast by a permute. LLVM had compiled them one plane at a time (scalar
+/// f64, a conversion and a broadcast each), and a portable 4-lane form measured 0.98x.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn planes_avx2(pr: &Prepared, bx: f64, y: f64) -> [F8; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY: the loads read the 4-entry arrays `pc`, `pa`, `pb` and the 8-lane `lane` vectors
+    // whole; the rest is register arithmetic (AVX2: the caller's contract).
+    unsafe {
+        let c = _mm256_loadu_pd(pr.pc.as_ptr());
+        let a = _mm256_loadu_pd(pr.pa.as_ptr());
+        let b = _mm256_loadu_pd(pr.pb.as_ptr());
+        let v = _mm256_add_pd(
+            _mm256_add_pd(c, _mm256_mul_pd(a, _mm256_set1_pd(bx))),
+            _mm256_mul_pd(b, _mm256_set1_pd(y)),
+        );
+        let v = _mm256_castps128_ps256(_mm256_cvtpd_ps(v));
+        let mut out = [F8::ZERO; 3];
+        for (i, o) in out.iter_mut().enumerate() {
+            let s = _mm256_permutevar8x32_ps(v, _mm256_set1_epi32(i as i32));
+            let r = _mm256_add_ps(s, _mm256_loadu_ps(pr.lane[i].0.as_ptr()));
+            _mm256_storeu_ps(o.0.as_mut_ptr(), r);
+        }
+        out
+    }
+}
+
 /// `colour` with the lanes `phong` of one run shaded (material `mat`, attributes
 /// [position, normal, face normal]) by an 8-lane kernel call. By value and with a plain loop over
 /// the channels (the same function with `[0, 1, 2].map` measured 0.96x a frame).
@@ -1490,18 +1539,32 @@ fn shade_run<const S: u8, const R: bool, const A: bool>(
 
 /// The colours of the run at `base`, through a whole-run buffer, one 8-lane store per channel
 /// (`write_row`): with the colours stored half a run at a time, LLVM compiled the run's whole
-/// shading four lanes wide.
+/// shading four lanes wide (and so it did when the halves were stored straight from an AVX2
+/// register: 5 million more instructions a Phong frame, 0.92x). The buffer is left uninitialised
+/// and its rows are copied out after one bounds check per channel: zeroed and copied through
+/// six checked slices, a call took ~75 instructions (`callgrind`), on every run.
 #[inline(always)]
 fn store_run(buf: &mut TileBuf, base: usize, colour: &[F8; 3], non_finite: &mut M8) {
-    let mut run = [[0.0f32; LANES]; 3];
+    let mut run = std::mem::MaybeUninit::<[[f32; LANES]; 3]>::uninit();
+    let run_p = run.as_mut_ptr().cast::<f32>();
     for (ch, c) in colour.iter().enumerate() {
         *non_finite = *non_finite | c.non_finite();
-        write_row(&mut run[ch], c.0);
+        // SAFETY: channel `ch`'s LANES floats lie inside `run` (3 x LANES floats).
+        unsafe { write_lanes(run_p.add(ch * LANES), c.0) };
     }
-    for (ch, c) in run.iter().enumerate() {
+    for (ch, col) in buf.col.iter_mut().enumerate() {
+        // The run's last pixel, RUN_W - 1 columns right of and RUN_H - 1 rows below `base`.
+        assert!(base + (RUN_H - 1) * TILE + RUN_W <= col.len());
+        let p = col.as_mut_ptr();
         for r in 0..RUN_H {
-            let at = base + r * TILE;
-            buf.col[ch][at..at + RUN_W].copy_from_slice(&c[r * RUN_W..(r + 1) * RUN_W]);
+            // SAFETY: row r of channel ch's lanes (written above) is RUN_W floats inside `run`;
+            // its destination, RUN_W floats from `base + r TILE`, is inside `col` (the assert);
+            // `run` is a local, so the two do not overlap. Read in place: moved out of the
+            // `MaybeUninit` first, the buffer was copied whole on the stack.
+            unsafe {
+                let src = run_p.add(ch * LANES + r * RUN_W);
+                std::ptr::copy_nonoverlapping(src, p.add(base + r * TILE), RUN_W)
+            };
         }
     }
 }
@@ -1636,9 +1699,20 @@ fn store(v: &mut [f32], at: usize, m: M8, x: F8) {
 #[inline(always)]
 fn write_row<T: Copy>(dst: &mut [T], src: [T; LANES]) {
     assert_eq!(dst.len(), LANES);
-    let p = opaque(dst.as_mut_ptr());
-    // SAFETY: `p` is `dst.as_mut_ptr()` (`opaque` returns it unchanged) and `dst` holds
-    // exactly LANES elements of T, borrowed mutably for this call.
+    // SAFETY: `dst` holds exactly LANES elements of T, borrowed mutably for this call.
+    unsafe { write_lanes(dst.as_mut_ptr(), src) }
+}
+
+/// [`write_row`] to a raw destination (which may be uninitialised memory).
+///
+/// # Safety
+/// `dst` must be valid for writes of LANES elements of T that overlap nothing `src` is read
+/// from.
+#[inline(always)]
+unsafe fn write_lanes<T: Copy>(dst: *mut T, src: [T; LANES]) {
+    let p = opaque(dst);
+    // SAFETY: `p` is `dst` (`opaque` returns it unchanged), valid for LANES writes (the
+    // caller's contract).
     unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), p, LANES) }
 }
 

@@ -702,18 +702,53 @@ fn render_inner<I: FastImage>(
     } else {
         ProgressBar::hidden()
     };
-    let bad = img
+    // The rows of tiles, heaviest first (by their bin entries, all chunks), taken one at a time
+    // by whichever thread is free: the last rows taken are the lightest, so the threads finish
+    // close together. Split in halves by rayon instead, one thread had ended its last row
+    // 0.11-0.22 ms a frame before the other (on 5.6-5.9 ms of tiles). Each row is drawn on its
+    // own, so the image is the same in any order and on any number of threads.
+    let rows: Vec<std::sync::Mutex<Option<&mut [I::Px]>>> = img
         .pixels_mut()
-        .par_chunks_mut(TILE * w)
-        .enumerate()
-        .filter_map(|(row, out)| {
+        .chunks_mut(TILE * w)
+        .map(|r| std::sync::Mutex::new(Some(r)))
+        .collect();
+    let weight = |row: usize| -> u64 {
+        let (a, b) = (row * tx, (row * tx + tx).min(tx * ty));
+        chunks
+            .iter()
+            .map(|ch| (ch.offsets[b] - ch.offsets[a]) as u64)
+            .sum()
+    };
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by_key(|&r| std::cmp::Reverse(weight(r)));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let found = std::sync::Mutex::new(None::<usize>);
+    let worker = || {
+        loop {
+            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(&row) = order.get(k) else { break };
+            let out = rows[row]
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .take()
+                .expect("each row is taken once");
             // One set of tile buffers per worker thread, kept between frames.
             let out = I::tile_out(out);
             let bad = TILE_BUF.with(|b| (e.tile_row)(&frame, row, out, &mut b.borrow_mut()));
             bar.inc(1);
-            bad.map(|i| row * TILE * w + i)
-        })
-        .min();
+            if let Some(i) = bad.map(|i| row * TILE * w + i) {
+                let mut f = found.lock().unwrap_or_else(|e| e.into_inner());
+                *f = Some(f.map_or(i, |b| b.min(i)));
+            }
+        }
+    };
+    rayon::scope(|s| {
+        for _ in 1..rayon::current_num_threads() {
+            s.spawn(|_| worker());
+        }
+        worker();
+    });
+    let bad = found.into_inner().unwrap_or_else(|e| e.into_inner());
     bar.finish_and_clear();
     put_scratch(scratch);
     Ok(bad)
