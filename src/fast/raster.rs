@@ -848,15 +848,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
     // found only there, since the common path (a narrow triangle whose values fit in 32 bits,
     // in the AVX2 build) does not (`callgrind` counted these ramps at ~1.4% of the tile
     // function's instructions when every call found them).
-    let lane_offsets = || {
-        edges.map(|edge| {
-            let mut o = [0i64; LANES];
-            for i in 1..LANES {
-                o[i] = o[i - 1] + edge.step_x;
-            }
-            I8(o)
-        })
-    };
+    let lane_offsets = || edges.map(|edge| I8::ramp(0, edge.step_x));
     // Depth key plane: (c + a x + b y) as f32 + lane offset.
     let [kc, ka, kb] = plane_at(f, t, 3, org, s);
     let klane = F8::ramp(0.0, ka as f32);

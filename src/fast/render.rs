@@ -713,7 +713,7 @@ fn render_inner<I: FastImage>(
         .map(|r| std::sync::Mutex::new(Some(r)))
         .collect();
     let weight = |row: usize| -> u64 {
-        let (a, b) = (row * tx, (row * tx + tx).min(tx * ty));
+        let (a, b) = (row * tx, row * tx + tx);
         chunks
             .iter()
             .map(|ch| (ch.offsets[b] - ch.offsets[a]) as u64)
@@ -722,7 +722,8 @@ fn render_inner<I: FastImage>(
     let mut order: Vec<usize> = (0..rows.len()).collect();
     order.sort_by_key(|&r| std::cmp::Reverse(weight(r)));
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let found = std::sync::Mutex::new(None::<usize>);
+    // The first non-finite pixel's index over all rows (usize::MAX: none).
+    let found = std::sync::atomic::AtomicUsize::new(usize::MAX);
     let worker = || {
         loop {
             let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -736,9 +737,8 @@ fn render_inner<I: FastImage>(
             let out = I::tile_out(out);
             let bad = TILE_BUF.with(|b| (e.tile_row)(&frame, row, out, &mut b.borrow_mut()));
             bar.inc(1);
-            if let Some(i) = bad.map(|i| row * TILE * w + i) {
-                let mut f = found.lock().unwrap_or_else(|e| e.into_inner());
-                *f = Some(f.map_or(i, |b| b.min(i)));
+            if let Some(i) = bad {
+                found.fetch_min(row * TILE * w + i, std::sync::atomic::Ordering::Relaxed);
             }
         }
     };
@@ -748,7 +748,7 @@ fn render_inner<I: FastImage>(
         }
         worker();
     });
-    let bad = found.into_inner().unwrap_or_else(|e| e.into_inner());
+    let bad = Some(found.into_inner()).filter(|&i| i != usize::MAX);
     bar.finish_and_clear();
     put_scratch(scratch);
     Ok(bad)
