@@ -420,14 +420,11 @@ proptest! {
     }
 }
 
-/// Shared vertices shaded once give the image of each triangle vertex shaded on its own, where
-/// sharing could go wrong: neighbouring triangles alternate between two materials (a vertex is
-/// shared only within one), some vertex normals are zero (shaded with each triangle's own face
-/// normal, so never shared), and the mesh spans several setup chunks (numbered on their own). The
-/// scene is drawn both as given and with every triangle overridden to Gouraud.
-#[test]
-fn shared_vertices_shaded_once_keep_the_image() {
-    let mut tris = fast_support::icosphere(5, DVec3::ZERO, 1.0, Shading::Gouraud);
+/// A 20,480-triangle sphere (several setup chunks) whose neighbouring triangles alternate
+/// between two materials, with every seventh triangle's vertex normal zero at one vertex, all
+/// shaded `shading`, seen whole at 160 x 120; `second` as in [`scene_of`].
+fn two_material_sphere(shading: Shading, second: Option<[DVec3; 3]>) -> Scene {
+    let mut tris = fast_support::icosphere(5, DVec3::ZERO, 1.0, shading);
     for (i, t) in tris.iter_mut().enumerate() {
         t.material = i % 2;
         if i % 7 == 0 {
@@ -442,12 +439,23 @@ fn shared_vertices_shaded_once_keep_the_image() {
         120,
         0.1,
     );
-    let mut s = scene_of(tris, &cam, Shading::Gouraud, None);
+    let mut s = scene_of(tris, &cam, shading, second);
     let mut other = s.materials[0].clone();
     other.kd = DVec3::new(0.1, 0.5, 0.6);
     other.ks = DVec3::new(0.9, 0.9, 0.2);
     other.n = 5.0;
     s.materials.push(other);
+    s
+}
+
+/// Shared vertices shaded once give the image of each triangle vertex shaded on its own, where
+/// sharing could go wrong: neighbouring triangles alternate between two materials (a vertex is
+/// shared only within one), some vertex normals are zero (shaded with each triangle's own face
+/// normal, so never shared), and the mesh spans several setup chunks (numbered on their own). The
+/// scene is drawn both as given and with every triangle overridden to Gouraud.
+#[test]
+fn shared_vertices_shaded_once_keep_the_image() {
+    let s = two_material_sphere(Shading::Gouraud, None);
     let p = Prepared::new(&s);
     assert!(
         s.triangles.len() > 4 * fast::render::CHUNK,
@@ -478,6 +486,64 @@ fn shared_vertices_shaded_once_keep_the_image() {
         // 60-pixel half height: ~49 pixels, ~7,500 pixels of the 19,200 (a quarter is 4,800).
         let lit = shared.pixels.iter().filter(|px| px[3] == 1.0).count();
         assert!(lit > 160 * 120 / 4, "{lit} pixels covered");
+    }
+}
+
+/// A prepared scene keeps its source triangles from one frame to the next (`render::place`):
+/// every frame after the first writes only their camera-relative positions and back-face flags,
+/// the rest (normals, face normal, material, shading mode) staying from the first. A sequence of
+/// frames whose options change what those kept fields must hold or which of them are read (the
+/// shading override; the clusters skipped, so that a frame reads triangles that the first one
+/// skipped; the samples per pixel) gives, frame by frame, the image of a freshly prepared scene
+/// with the same options, whose first frame writes every field. The mesh mixes the three shading
+/// modes and two materials, has zero vertex normals, spans several setup chunks, and has a second,
+/// uncertified object.
+#[test]
+fn kept_source_triangles_give_each_frame_the_image_of_a_fresh_scene() {
+    let behind = [
+        DVec3::new(-3.0, -3.0, -2.0),
+        DVec3::new(3.0, -3.0, -2.0),
+        DVec3::new(0.0, 3.0, -2.0),
+    ];
+    let mut s = two_material_sphere(Shading::Phong, Some(behind));
+    for (i, t) in s.triangles.iter_mut().enumerate() {
+        t.shading = [Shading::Phong, Shading::Gouraud, Shading::Flat][i % 3];
+    }
+    assert!(
+        s.triangles.len() > 4 * fast::render::CHUNK,
+        "several chunks"
+    );
+    let p = Prepared::new(&s);
+    let default = FastOptions::default();
+    // Not vacuous: the first frame skips clusters, whose triangles the second one draws.
+    let b = &p.plan(&default).back_faces[0];
+    assert!(b.skipped && b.clusters_skipped > 0, "{b:?}");
+    let frames = [
+        default.clone(),
+        FastOptions {
+            keep_clusters: true,
+            ..default.clone()
+        },
+        FastOptions {
+            shading: Some(Shading::Gouraud),
+            ..default.clone()
+        },
+        FastOptions {
+            shading: Some(Shading::Flat),
+            ..default.clone()
+        },
+        FastOptions {
+            spp: Some(4),
+            ..default.clone()
+        },
+        default.clone(),
+    ];
+    for (k, opts) in frames.iter().enumerate() {
+        let kept = p.render(opts).unwrap();
+        let fresh = Prepared::new(&s).render(opts).unwrap();
+        same_bits(&fresh, &kept).unwrap_or_else(|e| panic!("frame {k} ({opts:?}): {e}"));
+        // Not vacuous: the sources are kept after each frame (none runs alongside).
+        assert_eq!(p.kept_sources(), Some(s.triangles.len()), "frame {k}");
     }
 }
 

@@ -176,6 +176,10 @@ pub struct Prepared<'a> {
     clusters: Vec<Option<cluster::Cluster>>,
     /// The triangle vertices that share a vertex, per setup chunk ([`share`]).
     shared: share::SharedVertices,
+    /// The source triangles, kept from one frame to the next.
+    sources: render::KeptSources,
+    /// The shared vertices' positions, which a frame reads once `sources` is kept.
+    positions: share::VertexPositions,
 }
 
 impl<'a> Prepared<'a> {
@@ -190,17 +194,31 @@ impl<'a> Prepared<'a> {
         let certified: Vec<Option<Solid>> = solids.iter().map(|s| s.ok()).collect();
         let clusters = cluster::clusters(&scene.triangles, &certified);
         let shared = share::SharedVertices::of(&scene.triangles);
+        let positions = if scene.triangles.len() <= render::KEEP_SCRATCH_TRIANGLES {
+            share::VertexPositions::of(&scene.triangles, &shared)
+        } else {
+            share::VertexPositions::default()
+        };
         Prepared {
             scene,
             solids,
             certified,
             clusters,
             shared,
+            sources: Default::default(),
+            positions,
         }
     }
 
     pub fn scene(&self) -> &'a Scene {
         self.scene
+    }
+
+    /// How many source triangles the scene keeps from its last frame for the next (only their
+    /// camera-relative positions and back-face flags are then written again), or None when it
+    /// keeps none (no frame yet, or one is being rendered).
+    pub fn kept_sources(&self) -> Option<usize> {
+        self.sources.kept()
     }
 
     /// One certificate per object of the scene, or why there is none (its back faces are then
@@ -301,6 +319,7 @@ impl<'a> Prepared<'a> {
             solids: &self.certified,
             clusters: &self.clusters,
             shared: &self.shared,
+            sources: Some((&self.sources, &self.positions)),
         };
         render::render_with(self.scene, known, opts, &p, false, img)
     }

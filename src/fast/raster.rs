@@ -42,23 +42,25 @@ pub const TILE: usize = 64;
 pub const BLOCK: usize = 8;
 
 /// What the tiles read about each source triangle (index = index in `scene.triangles`).
-/// In C order: what the per-pixel shading of a Phong triangle reads first (its first 92
-/// bytes), the vertex colours (flat and Gouraud) last; 128 bytes in all, which
+/// In C order: what setup reads (positions, shading mode, back-face flag) first, in its first
+/// 40 bytes, which also hold all that a frame of a prepared scene writes once the other fields
+/// are kept (`render::place`); then the rest of what the per-pixel shading of a Phong triangle
+/// reads (up to byte 92); the vertex colours (flat and Gouraud) last; 128 bytes in all, which
 /// [`prefetch_source`] asks for ahead of use.
 #[derive(Debug, Clone, Copy)]
 #[repr(C)]
 pub struct SourceTri {
     /// Camera-relative positions.
     pub p: [[f32; 3]; 3],
-    /// Vertex normals (unit; the face normal where the scene has none).
-    pub n: [[f32; 3]; 3],
-    /// Unit face normal (P1 - P3) x (P2 - P3).
-    pub face: [f32; 3],
-    pub material: u32,
     pub shading: Shading,
     /// Its object is certified ([`super::solid`]) and the frame's camera passed the check, so
     /// setup drops the triangle when it is back-facing: no sample can show it.
     pub hidden_back: bool,
+    pub material: u32,
+    /// Unit face normal (P1 - P3) x (P2 - P3).
+    pub face: [f32; 3],
+    /// Vertex normals (unit; the face normal where the scene has none).
+    pub n: [[f32; 3]; 3],
     /// Gouraud: the three vertex colours; flat: the colour in slot 0.
     pub colour: [[f32; 3]; 3],
 }

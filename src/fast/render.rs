@@ -12,7 +12,7 @@ use super::kernels::{KernelId, MaterialF, Shader, shade};
 use super::plan::Plan;
 use super::raster::{Chunk, Frame, OutPixel, SourceTri, TILE, TileBuf, TileOut, tile_row};
 use super::setup::{BATCH, ClipVertex, View, setup_batch, setup_polygon};
-use super::share::SharedVertices;
+use super::share::{ChunkVertices, SharedVertices, VertexPositions};
 use super::simd::{F8, Isa, LANES, V8};
 use super::solid::Solid;
 use super::{FastError, FastOptions};
@@ -34,7 +34,7 @@ pub const CHUNK: usize = 4096;
 pub const MAX_RELATIVE_COORD: f64 = 1e15;
 
 type TileRowFn = fn(&Frame, usize, TileOut, &mut TileBuf) -> Option<usize>;
-type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Shading, bool, &[bool], u64) -> (f64, bool);
+type SourcesFn = fn(&Scene, usize, &mut [SourceTri], Option<Shading>, &[bool], u64) -> (f64, bool);
 type ShadeFn = fn(&Scene, &Shader, &mut [SourceTri], Drawn, Shared);
 
 /// A bit per source slot, set for the triangles setup kept, or None (all drawn).
@@ -166,8 +166,7 @@ fn prepare(
     scene: &Scene,
     first: usize,
     out: &mut [SourceTri],
-    override_mode: Shading,
-    has_override: bool,
+    override_mode: Option<Shading>,
     hidden: &[bool],
     skip: u64,
 ) -> (f64, bool) {
@@ -191,11 +190,7 @@ fn prepare(
         let p = d.map(f3);
         // Raw vertex normals (zero where none could be had): Phong interpolates them as they are.
         let n = t.n.map(f3);
-        let shading = if has_override {
-            override_mode
-        } else {
-            t.shading
-        };
+        let shading = override_mode.unwrap_or(t.shading);
         vertex_shaded |= shading != Shading::Phong;
         *o = SourceTri {
             p,
@@ -206,6 +201,44 @@ fn prepare(
             shading,
             hidden_back: hidden.get(t.object).copied().unwrap_or(false),
         };
+    }
+    (far, vertex_shaded)
+}
+
+/// [`prepare`]'s part that depends on the camera, for source triangles whose other fields an
+/// earlier frame of the same prepared scene wrote (`out`, one setup chunk): the camera-relative
+/// positions, found once per distinct vertex of the chunk (`v`, [`VertexPositions`]) instead of
+/// once per triangle vertex, and the back-face flag. The same values as [`prepare`]'s: a triangle
+/// vertex takes the f32 of its own world position minus the eye. The returned range measure is
+/// over every vertex of the chunk, where [`prepare`]'s skips the clusters in `skip`: the same
+/// verdict, since a skipped cluster's vertices are within range (the cluster test checks it),
+/// and the same largest value when out of range. Reads no scene triangle: a frame's pass over the
+/// 168-byte triangles (14 MB for 81,920) was a fifth of the time before the tiles.
+#[inline(always)]
+fn place(
+    eye: DVec3,
+    out: &mut [SourceTri],
+    v: ChunkVertices,
+    hidden: &[bool],
+    skip: u64,
+) -> (f64, bool) {
+    let mut far = 0.0f64;
+    let mut q: Vec<[f32; 3]> = Vec::with_capacity(v.pos.len());
+    for &p in v.pos {
+        let d = p - eye;
+        far = far.max(eye_distance(d));
+        q.push(f3(d));
+    }
+    let mut vertex_shaded = false;
+    for (i, o) in out.iter_mut().enumerate() {
+        if skip >> (i / CLUSTER) & 1 != 0 {
+            continue;
+        }
+        for j in 0..3 {
+            o.p[j] = q[v.ids[3 * i + j] as usize];
+        }
+        o.hidden_back = hidden.get(v.objects[i] as usize).copied().unwrap_or(false);
+        vertex_shaded |= o.shading != Shading::Phong;
     }
     (far, vertex_shaded)
 }
@@ -320,17 +353,16 @@ fn prepare_fn(isa: Isa) -> SourcesFn {
         sc: &Scene,
         first: usize,
         out: &mut [SourceTri],
-        o: Shading,
-        has_o: bool,
+        o: Option<Shading>,
         hidden: &[bool],
         skip: u64,
     ) -> (f64, bool) {
-        prepare(sc, first, out, o, has_o, hidden, skip)
+        prepare(sc, first, out, o, hidden, skip)
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: Isa::Avx2 is only chosen after is_x86_feature_detected!("avx2") and ("fma").
-        Isa::Avx2 => |sc, i, out, o, h, c, k| unsafe { avx2(sc, i, out, o, h, c, k) },
+        Isa::Avx2 => |sc, i, out, o, c, k| unsafe { avx2(sc, i, out, o, c, k) },
         _ => prepare,
     }
 }
@@ -431,6 +463,46 @@ pub(crate) struct Known<'a> {
     pub solids: &'a [Option<Solid>],
     pub clusters: &'a [Option<Cluster>],
     pub shared: &'a SharedVertices,
+    /// The scene's source triangles, kept from one frame to the next ([`SourceCache`]), and the
+    /// positions that a frame then reads instead of the scene's triangles.
+    pub sources: Option<(&'a KeptSources, &'a VertexPositions)>,
+}
+
+/// A prepared scene's [`SourceCache`]. A clone starts empty (its first frame writes its own),
+/// and `Debug` shows whether anything is kept.
+#[derive(Default)]
+pub(crate) struct KeptSources(std::sync::Mutex<SourceCache>);
+
+impl KeptSources {
+    /// How many source triangles are kept with all their fields written, if any (None also
+    /// while a frame holds them).
+    pub fn kept(&self) -> Option<usize> {
+        let c = self.0.try_lock().ok()?;
+        c.written.map(|_| c.sources.len())
+    }
+}
+
+impl Clone for KeptSources {
+    fn clone(&self) -> Self {
+        KeptSources::default()
+    }
+}
+
+impl std::fmt::Debug for KeptSources {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("KeptSources")
+            .field("triangles", &self.kept())
+            .finish()
+    }
+}
+
+/// A prepared scene's source triangles, kept between its frames (see [`render_inner`]).
+#[derive(Default)]
+pub(crate) struct SourceCache {
+    /// The shading override (`FastOptions::shading`) whose camera-independent fields `sources`
+    /// holds for every triangle, or None when they are not all written.
+    written: Option<Option<Shading>>,
+    sources: Vec<SourceTri>,
 }
 
 static NO_SHARED: SharedVertices = SharedVertices {
@@ -443,6 +515,7 @@ impl Known<'_> {
         solids: &[],
         clusters: &[],
         shared: &NO_SHARED,
+        sources: None,
     };
 }
 
@@ -521,6 +594,7 @@ fn render_inner<I: FastImage>(
         solids,
         clusters,
         shared,
+        sources: kept,
     } = known;
     let effects = &plan.effects;
     let shader = Shader::new(scene, effects, opts.force_general);
@@ -531,10 +605,6 @@ fn render_inner<I: FastImage>(
     // 1. Source triangles and, for the z-buffer, their setup and binning in the same parallel
     // chunk (while the chunk's sources are in cache), in chunks of primitives in draw order.
     let n = scene.triangles.len();
-    let (ov, has_ov) = match opts.shading {
-        Some(s) => (s, true),
-        None => (Shading::Flat, false),
-    };
     let zbuffer = plan.visibility == Visibility::ZBuffer;
     let setup = setup_fn(plan.isa);
     let blank = SourceTri {
@@ -550,7 +620,30 @@ fn render_inner<I: FastImage>(
     // a fresh ~22 MB of sources and setup triangles per 81,920-triangle frame is newly mapped
     // memory, whose page faults and kernel zeroing showed in profiles (3-5% of a frame).
     let mut scratch = take_scratch();
-    let sources = &mut scratch.sources;
+    // A prepared scene's own source triangles, unless another frame of it holds them now: their
+    // fields that do not depend on the camera (normals, face normal, material, shading mode)
+    // are then written by its first frame (and again when the shading override changes), and
+    // each later frame writes only the camera-relative positions and the back-face flag. The
+    // same values either way, so the same bits.
+    // (Not above KEEP_SCRATCH_TRIANGLES, which bounds the memory a scene holds on to.)
+    let kept = kept.filter(|_| n <= KEEP_SCRATCH_TRIANGLES);
+    let positions = kept.map(|(_, v)| v);
+    let mut kept = kept.and_then(|(m, _)| m.0.try_lock().ok());
+    let (sources, mut kept_key) = match kept.as_deref_mut() {
+        Some(SourceCache { written, sources }) => (sources, Some(written)),
+        None => (&mut scratch.sources, None),
+    };
+    // Whether this frame writes every field (of every slot, when the sources are kept: the
+    // clusters skipped now are read by a later frame that keeps them or draws in painter's
+    // order).
+    let whole = match &kept_key {
+        Some(w) => **w != Some(opts.shading) || sources.len() != n,
+        None => true,
+    };
+    if let Some(w) = kept_key.as_deref_mut().filter(|_| whole) {
+        // Until this frame's pass has written them all.
+        *w = None;
+    }
     sources.truncate(n);
     // Every slot is overwritten by `prepare`; only new slots need a value first (in parallel:
     // a serial fill of the ~10 MiB a large mesh needs showed in profiles).
@@ -579,8 +672,18 @@ fn render_inner<I: FastImage>(
         }
     };
     let sources_fn = prepare_fn(plan.isa);
+    let fill_all = whole && kept_key.is_some();
     let prep = |c: usize, out: &mut [SourceTri]| {
-        sources_fn(scene, c * CHUNK, out, ov, has_ov, &hidden, skip_of(c))
+        let vertices = positions
+            .filter(|_| !whole)
+            .and_then(|v| v.chunk(shared, c));
+        match vertices {
+            Some(v) => place(scene.camera.eye, out, v, &hidden, skip_of(c)),
+            None => {
+                let skip = if fill_all { 0 } else { skip_of(c) };
+                sources_fn(scene, c * CHUNK, out, opts.shading, &hidden, skip)
+            }
+        }
     };
     let far = if zbuffer {
         let zchunks = &mut scratch.chunks;
@@ -623,10 +726,14 @@ fn render_inner<I: FastImage>(
             .reduce(|| 0.0, f64::max)
     };
     if far > MAX_RELATIVE_COORD {
+        drop(kept);
         put_scratch(scratch);
         return Err(far);
     }
-    let sources = &scratch.sources;
+    if let Some(w) = kept_key {
+        *w = Some(opts.shading);
+    }
+    let sources: &[SourceTri] = sources;
 
     // 2. Painter's order: setup and binning of the BSP fragments.
     let eye = scene.camera.eye;
@@ -750,6 +857,7 @@ fn render_inner<I: FastImage>(
     });
     let bad = Some(found.into_inner()).filter(|&i| i != usize::MAX);
     bar.finish_and_clear();
+    drop(kept);
     put_scratch(scratch);
     Ok(bad)
 }
@@ -777,8 +885,9 @@ static SCRATCH: std::sync::Mutex<Option<Scratch>> = std::sync::Mutex::new(None);
 
 /// Largest scene (triangles) whose working memory is kept between frames: ~270 bytes per
 /// triangle (a 128-byte source, a 140-byte setup triangle, its bin entries), so at most ~280 MB
-/// stays allocated after a frame.
-const KEEP_SCRATCH_TRIANGLES: usize = 1 << 20;
+/// stays allocated after a frame; and the largest prepared scene that keeps its sources (128
+/// bytes a triangle) and its vertex table.
+pub(crate) const KEEP_SCRATCH_TRIANGLES: usize = 1 << 20;
 
 fn take_scratch() -> Scratch {
     SCRATCH

@@ -18,6 +18,7 @@
 
 use super::render::{CHUNK, f3};
 use crate::scene::Triangle;
+use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -52,6 +53,68 @@ impl SharedVertices {
         let start = 3 * CHUNK * c;
         let end = (start + 3 * CHUNK).min(self.ids.len());
         Some((&self.ids[start..end], n))
+    }
+}
+
+/// The world positions of [`SharedVertices`]' distinct vertices, chunk by chunk, and each
+/// triangle's object: what a frame of a prepared scene reads instead of the scene's triangles
+/// once their other fields are kept (`render::place`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VertexPositions {
+    /// Per chunk, its distinct vertices' positions (in the order of their ids).
+    pos: Vec<DVec3>,
+    /// Where each chunk's positions start in `pos` (one entry per chunk, then the end).
+    start: Vec<usize>,
+    /// Per triangle, its object.
+    objects: Vec<u32>,
+}
+
+/// One chunk's part of [`VertexPositions`], with its triangle vertices' ids.
+#[derive(Clone, Copy)]
+pub struct ChunkVertices<'a> {
+    pub pos: &'a [DVec3],
+    pub ids: &'a [u32],
+    pub objects: &'a [u32],
+}
+
+impl VertexPositions {
+    /// The positions of `shared`'s vertices in `triangles` (those it was found for). Empty
+    /// when nothing is shared, or when an object index does not fit in 32 bits.
+    pub fn of(triangles: &[Triangle], shared: &SharedVertices) -> VertexPositions {
+        if shared.ids.len() != 3 * triangles.len()
+            || triangles.iter().any(|t| t.object > u32::MAX as usize)
+        {
+            return VertexPositions::default();
+        }
+        let mut start = Vec::with_capacity(shared.counts.len() + 1);
+        let mut at = 0;
+        for &n in &shared.counts {
+            start.push(at);
+            at += n as usize;
+        }
+        start.push(at);
+        let mut pos = vec![DVec3::ZERO; at];
+        for (i, t) in triangles.iter().enumerate() {
+            let base = start[i / CHUNK];
+            for j in 0..3 {
+                // Every vertex of one id has the same position bits (they are part of the key).
+                pos[base + shared.ids[3 * i + j] as usize] = t.p[j];
+            }
+        }
+        let objects = triangles.iter().map(|t| t.object as u32).collect();
+        VertexPositions {
+            pos,
+            start,
+            objects,
+        }
+    }
+
+    /// Chunk `c`'s vertices, or None when there are none kept.
+    pub fn chunk<'a>(&'a self, shared: &'a SharedVertices, c: usize) -> Option<ChunkVertices<'a>> {
+        let (ids, _) = shared.chunk(c)?;
+        let pos = &self.pos[*self.start.get(c)?..*self.start.get(c + 1)?];
+        let objects = &self.objects[c * CHUNK..(c * CHUNK + ids.len() / 3).min(self.objects.len())];
+        (objects.len() * 3 == ids.len()).then_some(ChunkVertices { pos, ids, objects })
     }
 }
 
@@ -105,6 +168,45 @@ mod tests {
             shading: Shading::Gouraud,
             normals_from_file: false,
         }
+    }
+
+    /// Each triangle vertex finds its own world position and its triangle's object in its
+    /// chunk's part of the table, across chunk boundaries, and the table is smaller than the
+    /// triangle vertices (a strip's vertex is in three triangles).
+    #[test]
+    fn vertex_positions_give_each_triangle_vertex_its_own_position() {
+        let v = |k: usize| DVec3::new(k as f64 * 0.5, (k % 2) as f64, 0.25);
+        let tris: Vec<Triangle> = (0..2 * CHUNK + 5)
+            .map(|i| Triangle {
+                object: i % 3,
+                ..tri([v(i), v(i + 1), v(i + 2)], [DVec3::Z; 3], 0)
+            })
+            .collect();
+        let shared = SharedVertices::of(&tris);
+        let table = VertexPositions::of(&tris, &shared);
+        assert!(
+            3 * table.pos.len() < 2 * shared.ids.len(),
+            "{}",
+            table.pos.len()
+        );
+        for (i, t) in tris.iter().enumerate() {
+            let (c, k) = (i / CHUNK, i % CHUNK);
+            let ch = table.chunk(&shared, c).expect("a chunk's vertices");
+            assert_eq!(ch.objects[k], t.object as u32);
+            for j in 0..3 {
+                assert_eq!(
+                    ch.pos[ch.ids[3 * k + j] as usize],
+                    t.p[j],
+                    "triangle {i} vertex {j}"
+                );
+            }
+        }
+        assert!(table.chunk(&shared, 3).is_none());
+        // Nothing shared, nothing kept.
+        assert_eq!(
+            VertexPositions::of(&tris, &SharedVertices::default()),
+            VertexPositions::default()
+        );
     }
 
     #[test]
