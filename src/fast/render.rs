@@ -212,8 +212,9 @@ fn prepare(
 /// vertex takes the f32 of its own world position minus the eye. The returned range measure is
 /// over every vertex of the chunk, where [`prepare`]'s skips the clusters in `skip`: the same
 /// verdict, since a skipped cluster's vertices are within range (the cluster test checks it),
-/// and the same largest value when out of range. Reads no scene triangle: a frame's pass over the
-/// 168-byte triangles (14 MB for 81,920) was a fifth of the time before the tiles.
+/// and the same largest value when out of range. Reads no scene triangle: the pass over the
+/// 168-byte triangles (14 MB for 81,920) had a quarter of the samples before the tiles (`perf`:
+/// 4.7% of a Phong frame's 17.9%), and skipping it whole bounded its gain at 1.057x.
 #[inline(always)]
 fn place(
     eye: DVec3,
