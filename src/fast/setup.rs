@@ -219,8 +219,10 @@ impl ClipVertex {
 pub const MAX_IN: usize = 12;
 const MAX_POLY: usize = MAX_IN + 6;
 
-/// A triangle ready for the tile rasterizer.
+/// A triangle ready for the tile rasterizer. `repr(C)`: the AVX2 setup writes its first 96 bytes
+/// (`v`, `bbox`, `origin`, `planes`: 24 four-byte words) as three 32-byte rows ([`lane_rows_avx2`]).
 #[derive(Debug, Clone, Copy)]
+#[repr(C)]
 pub struct RasterTri {
     /// Snapped virtual raster vertices (fixed point, 1/256 virtual px), positive orientation.
     pub v: [[i32; 2]; 3],
@@ -245,6 +247,14 @@ pub struct RasterTri {
     /// [`SourceTri::hidden_back`] is set, which no sample can show (see [`super::solid`]).
     pub front: bool,
 }
+
+const _: () = {
+    assert!(std::mem::size_of::<RasterTri>() == 140);
+    assert!(std::mem::offset_of!(RasterTri, bbox) == 24);
+    assert!(std::mem::offset_of!(RasterTri, origin) == 40);
+    assert!(std::mem::offset_of!(RasterTri, planes) == 48);
+    assert!(std::mem::offset_of!(RasterTri, bary) == 96);
+};
 
 /// Clips the polygon `poly` (camera-relative positions with source barycentrics; convex, planar)
 /// and emits its fan triangles through `emit`.
@@ -673,6 +683,15 @@ pub fn setup_batch<const AVX: bool>(
     const E: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     // The vertices' source barycentrics: as given, and with vertices 1 and 2 swapped (front).
     static BARY: [[[f32; 3]; 3]; 2] = [E, [E[0], E[2], E[1]]];
+    // AVX2: the lanes' first 24 words, transposed into one row per lane and word group.
+    #[cfg(target_arch = "x86_64")]
+    let rows = if AVX {
+        // SAFETY: AVX is true only in the AVX2 setup entry point, which runs only after the
+        // CPU was found to have AVX2 (`Isa::detect`).
+        Some(unsafe { lane_rows_avx2(vx, vy, &bbox, &origin, &planes) })
+    } else {
+        None
+    };
     for l in 0..n {
         let src = &sources[l];
         let (source, mode) = ((first + l) as u32, src.shading);
@@ -703,6 +722,24 @@ pub fn setup_batch<const AVX: bool>(
         // as the largest single cost of setup.
         tris.reserve(1);
         let t = tris.spare_capacity_mut()[0].as_mut_ptr();
+        #[cfg(target_arch = "x86_64")]
+        if let Some(rows) = &rows {
+            // SAFETY: as below; each row is 8 four-byte words of lane l, written over the
+            // triangle's words 8 g .. 8 g + 8 (`v`, `bbox`, `origin`, `planes`: its first 96
+            // bytes, `repr(C)`, the offsets asserted at the type).
+            unsafe {
+                let w = t.cast::<i32>();
+                for (g, row) in rows.iter().enumerate() {
+                    std::ptr::copy_nonoverlapping(row[l].as_ptr(), w.add(8 * g), 8);
+                }
+                (&raw mut (*t).bary).write(*bary);
+                (&raw mut (*t).source).write(source);
+                (&raw mut (*t).mode).write(mode);
+                (&raw mut (*t).front).write(front);
+                tris.set_len(tris.len() + 1);
+            }
+            continue;
+        }
         // SAFETY: `t` points at the vector's first unused slot (reserved above: in bounds and
         // aligned); every field of the RasterTri is written before `set_len` makes it part of
         // the vector, and nothing reads it before.
@@ -729,6 +766,87 @@ pub fn setup_batch<const AVX: bool>(
             tris.set_len(tris.len() + 1);
         }
     }
+}
+
+/// The lanes' words 0..24 of a [`RasterTri`] (`v` as x, y per vertex, `bbox`, `origin`,
+/// `planes`), from [`setup_batch`]'s lane-major arrays: `[g][l]` is lane l's words
+/// `8 g .. 8 g + 8`, three 8 x 8 transposes of four-byte words. So the AVX2 setup writes a
+/// triangle's first 96 bytes with three 32-byte copies, where the field-by-field write took 24
+/// loads of single lanes and 24 four-byte stores.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn lane_rows_avx2(
+    vx: &[[i32; BATCH]; 3],
+    vy: &[[i32; BATCH]; 3],
+    bbox: &[[i32; BATCH]; 4],
+    origin: &[[i32; BATCH]; 2],
+    planes: &[[[f32; BATCH]; 3]; 4],
+) -> [[[i32; BATCH]; BATCH]; 3] {
+    use std::arch::x86_64::*;
+    let mut words: [&[i32; BATCH]; 24] = [&vx[0]; 24];
+    for j in 0..3 {
+        words[2 * j] = &vx[j];
+        words[2 * j + 1] = &vy[j];
+    }
+    for k in 0..4 {
+        words[6 + k] = &bbox[k];
+    }
+    for k in 0..2 {
+        words[10 + k] = &origin[k];
+    }
+    let mut out = [[[0i32; BATCH]; BATCH]; 3];
+    // SAFETY: every load reads one whole [i32; 8] (or [f32; 8], the same bytes) and every store
+    // writes one whole row of `out`; the rest is register arithmetic (AVX2: the caller's
+    // contract).
+    unsafe {
+        let load = |w: &[i32; BATCH]| _mm256_loadu_si256(w.as_ptr().cast());
+        let mut r = [_mm256_setzero_si256(); 24];
+        for (i, w) in words.iter().take(12).enumerate() {
+            r[i] = load(w);
+        }
+        for k in 0..4 {
+            for c in 0..3 {
+                r[12 + 3 * k + c] = _mm256_castps_si256(_mm256_loadu_ps(planes[k][c].as_ptr()));
+            }
+        }
+        for (g, rows) in out.iter_mut().enumerate() {
+            let a = &r[8 * g..8 * g + 8];
+            // Pairs of words, then quads (each 128-bit half: lanes 0-3, then 4-7), then the
+            // halves brought together: row l is lane l's eight words.
+            let t = [
+                _mm256_unpacklo_epi32(a[0], a[1]),
+                _mm256_unpackhi_epi32(a[0], a[1]),
+                _mm256_unpacklo_epi32(a[2], a[3]),
+                _mm256_unpackhi_epi32(a[2], a[3]),
+                _mm256_unpacklo_epi32(a[4], a[5]),
+                _mm256_unpackhi_epi32(a[4], a[5]),
+                _mm256_unpacklo_epi32(a[6], a[7]),
+                _mm256_unpackhi_epi32(a[6], a[7]),
+            ];
+            // q[i]: lanes i and i + 4, words 0-3 (q[i]) and 4-7 (q[4 + i]).
+            let q = [
+                _mm256_unpacklo_epi64(t[0], t[2]),
+                _mm256_unpackhi_epi64(t[0], t[2]),
+                _mm256_unpacklo_epi64(t[1], t[3]),
+                _mm256_unpackhi_epi64(t[1], t[3]),
+                _mm256_unpacklo_epi64(t[4], t[6]),
+                _mm256_unpackhi_epi64(t[4], t[6]),
+                _mm256_unpacklo_epi64(t[5], t[7]),
+                _mm256_unpackhi_epi64(t[5], t[7]),
+            ];
+            for i in 0..4 {
+                let lo = _mm256_permute2x128_si256::<0x20>(q[i], q[4 + i]);
+                let hi = _mm256_permute2x128_si256::<0x31>(q[i], q[4 + i]);
+                _mm256_storeu_si256(rows[i].as_mut_ptr().cast(), lo);
+                _mm256_storeu_si256(rows[4 + i].as_mut_ptr().cast(), hi);
+            }
+        }
+    }
+    out
 }
 
 /// The first steps of [`setup_batch`], per lane: each lane's fate (0 nothing to draw, 1 set up
