@@ -945,10 +945,15 @@ fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
 /// compiled the lane-wise form of these steps largely scalar: the clip coordinates and outcodes one
 /// vertex at a time, the saturating float-to-int casts of the snapping one lane at a time.
 ///
+/// `inline`: in the AVX2 setup entry point the batch's lanes then stay in its frame instead of
+/// coming back through a returned 872-byte struct (`Front`) (Phong 1.004-1.029x a frame in three runs of
+/// 41-61 pairs, flat 1.001x: at the edge of the noise).
+///
 /// # Safety
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[inline]
 #[allow(clippy::needless_range_loop)]
 unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
     use std::arch::x86_64::*;
