@@ -220,7 +220,8 @@ pub const MAX_IN: usize = 12;
 const MAX_POLY: usize = MAX_IN + 6;
 
 /// A triangle ready for the tile rasterizer. `repr(C)`: the AVX2 setup writes its first 96 bytes
-/// (`v`, `bbox`, `origin`, `planes`: 24 four-byte words) as three 32-byte rows ([`lane_rows_avx2`]).
+/// (`v`, `bbox`, `origin`, `planes`: 24 four-byte words) as three 32-byte rows
+/// (`lane_rows_avx2`); the offsets it relies on are asserted below.
 #[derive(Debug, Clone, Copy)]
 #[repr(C)]
 pub struct RasterTri {
@@ -787,17 +788,11 @@ unsafe fn lane_rows_avx2(
     planes: &[[[f32; BATCH]; 3]; 4],
 ) -> [[[i32; BATCH]; BATCH]; 3] {
     use std::arch::x86_64::*;
-    let mut words: [&[i32; BATCH]; 24] = [&vx[0]; 24];
-    for j in 0..3 {
-        words[2 * j] = &vx[j];
-        words[2 * j + 1] = &vy[j];
-    }
-    for k in 0..4 {
-        words[6 + k] = &bbox[k];
-    }
-    for k in 0..2 {
-        words[10 + k] = &origin[k];
-    }
+    // Words 0..12 in the triangle's order; words 12..24 are the planes'.
+    let words: [&[i32; BATCH]; 12] = [
+        &vx[0], &vy[0], &vx[1], &vy[1], &vx[2], &vy[2], &bbox[0], &bbox[1], &bbox[2], &bbox[3],
+        &origin[0], &origin[1],
+    ];
     let mut out = [[[0i32; BATCH]; BATCH]; 3];
     // SAFETY: every load reads one whole [i32; 8] (or [f32; 8], the same bytes) and every store
     // writes one whole row of `out`; the rest is register arithmetic (AVX2: the caller's
@@ -805,7 +800,7 @@ unsafe fn lane_rows_avx2(
     unsafe {
         let load = |w: &[i32; BATCH]| _mm256_loadu_si256(w.as_ptr().cast());
         let mut r = [_mm256_setzero_si256(); 24];
-        for (i, w) in words.iter().take(12).enumerate() {
+        for (i, w) in words.iter().enumerate() {
             r[i] = load(w);
         }
         for k in 0..4 {
@@ -946,7 +941,7 @@ fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
 /// vertex at a time, the saturating float-to-int casts of the snapping one lane at a time.
 ///
 /// `inline`: in the AVX2 setup entry point the batch's lanes then stay in its frame instead of
-/// coming back through a returned 872-byte struct (`Front`) (Phong 1.004-1.029x a frame in three runs of
+/// coming back through a returned 872-byte `Front` (Phong 1.004-1.029x a frame in three runs of
 /// 41-61 pairs, flat 1.001x: at the edge of the noise).
 ///
 /// # Safety
