@@ -798,10 +798,11 @@ unsafe fn lane_rows_avx2(
     // writes one whole row of `out`; the rest is register arithmetic (AVX2: the caller's
     // contract).
     unsafe {
-        let load = |w: &[i32; BATCH]| _mm256_loadu_si256(w.as_ptr().cast());
+        // No closure here: a closure does not inherit the function's target features
+        // (ARCHITECTURE.md).
         let mut r = [_mm256_setzero_si256(); 24];
         for (i, w) in words.iter().enumerate() {
-            r[i] = load(w);
+            r[i] = _mm256_loadu_si256(w.as_ptr().cast());
         }
         for k in 0..4 {
             for c in 0..3 {
