@@ -859,6 +859,9 @@ struct Front {
     dd: [[f32; BATCH]; 3],
 }
 
+// The size `front_avx2`'s comment gives.
+const _: () = assert!(std::mem::size_of::<Front>() == 872);
+
 /// A small triangle well inside the image for the lanes not computed lane-wise (clip x, y, d,
 /// w of its three vertices), so that every lane's arithmetic stays finite and in range.
 const SPARE: [[f32; 4]; 3] = [

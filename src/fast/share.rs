@@ -113,8 +113,8 @@ impl VertexPositions {
     pub fn chunk<'a>(&'a self, shared: &'a SharedVertices, c: usize) -> Option<ChunkVertices<'a>> {
         let (ids, _) = shared.chunk(c)?;
         let pos = &self.pos[*self.start.get(c)?..*self.start.get(c + 1)?];
-        let objects = &self.objects[c * CHUNK..(c * CHUNK + ids.len() / 3).min(self.objects.len())];
-        (objects.len() * 3 == ids.len()).then_some(ChunkVertices { pos, ids, objects })
+        let objects = self.objects.get(c * CHUNK..c * CHUNK + ids.len() / 3)?;
+        Some(ChunkVertices { pos, ids, objects })
     }
 }
 
