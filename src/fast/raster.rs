@@ -102,9 +102,9 @@ fn prefetch<T>(v: &T) {
 }
 
 /// How many triangles ahead the tile loops ask for a raster triangle ([`prefetch`]): the
-/// setup triangles (~140 bytes each, ~11 MB for 81,920) are long out of cache when a tile reads
-/// them, and the first read of each was the largest single stall of the visibility phase in
-/// `perf annotate`.
+/// setup triangles (140 bytes each, ~4.6 MB for the 32,752 that setup keeps of the peer
+/// benchmark's 81,920) are long out of cache when a tile reads them, and the first read of each
+/// was the largest single stall of the visibility phase in `perf annotate`.
 const AHEAD: usize = 4;
 
 /// Binned setup results of one run of consecutive primitives.
