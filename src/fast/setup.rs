@@ -788,7 +788,7 @@ unsafe fn lane_rows_avx2(
     planes: &[[[f32; BATCH]; 3]; 4],
 ) -> [[[i32; BATCH]; BATCH]; 3] {
     use std::arch::x86_64::*;
-    // Words 0..12 in the triangle's order; words 12..24 are the planes'.
+    // The triangle's words 0..12 in order (`r[0..12]` below); `r[12..24]` are the planes'.
     let words: [&[i32; BATCH]; 12] = [
         &vx[0], &vy[0], &vx[1], &vy[1], &vx[2], &vy[2], &bbox[0], &bbox[1], &bbox[2], &bbox[3],
         &origin[0], &origin[1],
@@ -798,8 +798,8 @@ unsafe fn lane_rows_avx2(
     // writes one whole row of `out`; the rest is register arithmetic (AVX2: the caller's
     // contract).
     unsafe {
-        // No closure here: a closure does not inherit the function's target features
-        // (ARCHITECTURE.md).
+        // Loads written out rather than through a closure, as in the project's other AVX2
+        // functions (ARCHITECTURE.md: needed before Rust 1.86, a habit since).
         let mut r = [_mm256_setzero_si256(); 24];
         for (i, w) in words.iter().enumerate() {
             r[i] = _mm256_loadu_si256(w.as_ptr().cast());
