@@ -2,7 +2,8 @@
 //! - the 81,920-triangle icosphere (smooth normals) at 1024 x 1024, one point light, Phong /
 //!   Gouraud / flat shading, each with the specialised kernel and with the general one;
 //! - the same into a reused image (`render_into`: no fresh 32 MiB of page faults per frame);
-//! - Phong into a fresh and a reused f32 image (`render_into_f32`: half the bytes);
+//! - Phong into a fresh and a reused f32 image (`render_into_f32`: half the bytes), and into a
+//!   reused 8-bit image (`render_into_u8`: the linear PNG codes, a quarter of the f32 bytes);
 //! - each mode into a reused image from a `fast::Prepared` scene (the sphere certified closed and
 //!   star-shaped, so its hidden back faces are skipped), also with every back face set up rather
 //!   than whole clusters of them skipped (`keep_clusters`), with every tile shaded by the general
@@ -24,7 +25,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use fast_support::sphere_scene;
 use phong_oracle::fast::raster::fill_as_tiles;
 use phong_oracle::fast::{self, FastOptions};
-use phong_oracle::image_io::{Image, ImageF32};
+use phong_oracle::image_io::{Image, ImageF32, ImageU8};
 use phong_oracle::reference::{RenderOptions, render::render as reference_render};
 use phong_oracle::scene::Shading;
 use std::hint::black_box;
@@ -96,6 +97,10 @@ fn bench(c: &mut Criterion) {
     let mut img32 = ImageF32::new(0, 0, [0.0; 4]);
     g.bench_function("ico81920_1024_phong_f32_reused_image", |b| {
         b.iter(|| fast::render_into_f32(&s, &spec, black_box(&mut img32)).unwrap())
+    });
+    let mut img8 = ImageU8::new(0, 0, [0; 4]);
+    g.bench_function("ico81920_1024_phong_u8_reused_image", |b| {
+        b.iter(|| fast::render_into_u8(&s, &spec, black_box(&mut img8)).unwrap())
     });
     g.bench_function("ico81920_1024_phong_1_thread", |b| {
         b.iter(|| black_box(fast::render(&s, &one).unwrap()))

@@ -5,7 +5,7 @@
 //! machine a descheduled frame lifts the mean, not the median. At least one frame is timed
 //! (`0` times one).
 //!
-//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32] [prepared|plain]`
+//! `cargo run --release --example fast_frame -- [frames] [phong|gouraud|flat] [reused|fresh] [ours|peer] [f64|f32|u8] [prepared|plain]`
 //!
 //! - `reused` (default): every frame into the same image (`fast::render_into`); `fresh`: a new
 //!   image per frame, as `fast::render` makes.
@@ -14,7 +14,9 @@
 //!   `scripts/bench_pyrender.py` draws and `bench` generates (seen from 5 at 30 degrees, an
 //!   attenuated light), for a side-by-side figure.
 //! - `f64` (default): an f64 [`Image`] (`fast::render_into`, `fast::render`); `f32`: an
-//!   [`ImageF32`] (`fast::render_into_f32`), half the bytes, like pyrender's RGBA32F read-back.
+//!   [`ImageF32`] (`fast::render_into_f32`), half the bytes, like the patched pyrender's RGBA32F
+//!   read-back; `u8`: an [`ImageU8`] (`fast::render_into_u8`), the linear PNG codes, a quarter of
+//!   the f32 image's bytes, like stock pyrender's RGBA8 colour read-back.
 //! - `prepared` (default): frames of a [`fast::Prepared`] scene (prepared once, before the timed
 //!   frames, as a GPU renderer uploads its meshes once: the sphere's back faces are skipped);
 //!   `plain`: `fast::render_into` and friends on the scene itself (every back face drawn).
@@ -32,7 +34,7 @@
 mod fast_support;
 
 use phong_oracle::fast::{self, FastOptions};
-use phong_oracle::image_io::{Image, ImageF32};
+use phong_oracle::image_io::{Image, ImageF32, ImageU8};
 use phong_oracle::scene::Shading;
 use std::time::Instant;
 
@@ -46,7 +48,9 @@ fn main() {
     };
     let fresh = args.next().as_deref() == Some("fresh");
     let peer = args.next().as_deref() == Some("peer");
-    let f32_image = args.next().as_deref() == Some("f32");
+    let image = args.next();
+    let f32_image = image.as_deref() == Some("f32");
+    let u8_image = image.as_deref() == Some("u8");
     let plain = args.next().as_deref() == Some("plain");
     // Subdivision levels of the icosphere: 20 x 4^levels triangles over the same pixels.
     let levels: u32 = match std::env::var("FAST_FRAME_LEVELS") {
@@ -75,8 +79,18 @@ fn main() {
     let prepare_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut img = Image::new(0, 0, [0.0; 4]);
     let mut img32 = ImageF32::new(0, 0, [0.0; 4]);
+    let mut img8 = ImageU8::new(0, 0, [0; 4]);
     let mut frame = |fresh: bool| {
-        let r = if f32_image {
+        let r = if u8_image {
+            if fresh {
+                img8 = ImageU8::new(0, 0, [0; 4]);
+            }
+            if plain {
+                fast::render_into_u8(&s, &opts, &mut img8)
+            } else {
+                prep.render_into_u8(&opts, &mut img8)
+            }
+        } else if f32_image {
             if fresh {
                 img32 = ImageF32::new(0, 0, [0.0; 4]);
             }
@@ -121,7 +135,13 @@ fn main() {
             (true, true) => " (mixed tiles, unshared vertices)",
         },
         if fresh { "fresh" } else { "reused" },
-        if f32_image { "f32" } else { "f64" },
+        if u8_image {
+            "u8"
+        } else if f32_image {
+            "f32"
+        } else {
+            "f64"
+        },
         if peer { "peer" } else { "our" },
         s.triangles.len(),
         if plain {

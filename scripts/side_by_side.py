@@ -2,14 +2,15 @@
 """Side by side: stock pyrender against the fast renderer on the same 81,920-triangle scene.
 
     scripts/side_by_side.py [--fast BINARY] [--rounds N] [--modes phong,gouraud,flat]
-                            [--image f64|f32] [--json]
+                            [--image f64|f32|u8] [--json]
 
 Each round runs `scripts/bench_pyrender.py --runs 10 --stock` (in the project's venv; its median
 frame) and then, for each mode, `examples/fast_frame -- 20 MODE reused peer IMAGE` (its median
 frame), and takes the ratio pyrender / fast of that round. IMAGE is the image the fast frames
-render into: `f64` (the default, 32 bytes a pixel, what `render --renderer fast` renders into) or
-`f32` (16 bytes a pixel, like the patched peer's RGBA32F read-back; stock pyrender reads back
-RGBA8 and a float depth, 8 bytes a pixel). The machine is shared and its speed drifts
+render into: `f64` (the default, 32 bytes a pixel, what `render --renderer fast` renders into),
+`f32` (16 bytes a pixel, like the patched peer's RGBA32F read-back) or `u8` (the linear PNG
+codes, 4 bytes a pixel, like stock pyrender's RGBA8 colour read-back; it also reads back a float
+depth, 8 bytes a pixel in all). The machine is shared and its speed drifts
 from second to second, so only measurements taken seconds apart are set against each other,
 and the summary is the median over rounds of those per-round ratios (with their range), not a
 ratio of separately taken medians. Both sides are medians of their frames: a descheduled frame
@@ -54,7 +55,7 @@ def main():
     ap.add_argument("--fast", default=os.path.join(ROOT, "target", "release", "examples", "fast_frame"))
     ap.add_argument("--rounds", type=int, default=12)
     ap.add_argument("--modes", default="phong,gouraud,flat")
-    ap.add_argument("--image", default="f64", choices=["f64", "f32"],
+    ap.add_argument("--image", default="f64", choices=["f64", "f32", "u8"],
                     help="the fast frames' image (default f64)")
     ap.add_argument("--json", action="store_true", help="one JSON object instead of the table")
     a = ap.parse_args()

@@ -98,6 +98,53 @@ impl ImageF32 {
     }
 }
 
+/// A linear RGBA image in 8-bit codes, row 0 at the top: the pixels of a PNG written with the
+/// `linear` encoding (SPEC section 7: round(255 v) of each channel clamped to [0, 1], alpha
+/// likewise), which the fast rasterizer can render straight into (`fast::render_into_u8`): a
+/// quarter of the bytes of an [`ImageF32`], like an 8-bit colour read-back from a GPU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageU8 {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major, `width * height` pixels of [r, g, b, a].
+    pub pixels: Vec<[u8; 4]>,
+}
+
+impl ImageU8 {
+    /// An image filled with `fill`.
+    pub fn new(width: u32, height: u32, fill: [u8; 4]) -> Self {
+        ImageU8 {
+            width,
+            height,
+            pixels: vec![fill; width as usize * height as usize],
+        }
+    }
+
+    /// The codes that a PNG of `img` written with the `linear` encoding holds ([`write`]).
+    pub fn from_image(img: &Image) -> ImageU8 {
+        ImageU8 {
+            width: img.width,
+            height: img.height,
+            pixels: img
+                .pixels
+                .iter()
+                .map(|&p| png_pixel(p, Encoding::Linear))
+                .collect(),
+        }
+    }
+}
+
+/// One pixel as a PNG stores it: the colour channels encoded ([`encode`]), the alpha (coverage,
+/// never encoded) as round(255 a) of a clamped to [0, 1].
+pub fn png_pixel(p: [f64; 4], encoding: Encoding) -> [u8; 4] {
+    [
+        encode(p[0], encoding),
+        encode(p[1], encoding),
+        encode(p[2], encoding),
+        encode(p[3], Encoding::Linear),
+    ]
+}
+
 /// What can go wrong reading or writing an image; always names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
@@ -325,13 +372,7 @@ pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageEr
         Format::Png => {
             let mut buf = image::RgbaImage::new(img.width, img.height);
             for (dst, src) in buf.pixels_mut().zip(&img.pixels) {
-                let a = (255.0 * src[3].clamp(0.0, 1.0)).round() as u8;
-                dst.0 = [
-                    encode(src[0], encoding),
-                    encode(src[1], encoding),
-                    encode(src[2], encoding),
-                    a,
-                ];
+                dst.0 = png_pixel(*src, encoding);
             }
             buf.save_with_format(tmp.path(), image::ImageFormat::Png)
                 .map_err(|e| werr(e.to_string()))?;

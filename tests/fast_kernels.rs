@@ -518,6 +518,90 @@ fn an_f32_images_rows_hold_each_channel_in_its_place() {
     }
 }
 
+/// A scene whose unclamped colours exceed f32's range: two point lights of intensity 3e38.
+fn beyond_f32_scene() -> Scene {
+    let mut huge = sphere_scene(2, 40, Shading::Phong);
+    huge.render.clamp = false;
+    for l in &mut huge.lights {
+        if let phong_oracle::scene::Light::Point { intensity, .. } = l {
+            *intensity = DVec3::splat(3e38);
+        }
+    }
+    let l = huge.lights[0];
+    huge.lights.push(l);
+    huge
+}
+
+#[test]
+fn an_8bit_image_holds_the_png_codes_of_the_f64_image() {
+    // `render_into_u8` gives, pixel for pixel, the codes that a PNG of the f64 image holds with
+    // the linear encoding (`ImageU8::from_image`): on AVX2 (eight pixels at a time, then the rest)
+    // and portable code, for every effect set, one sample and nine, a coloured background, and
+    // images 61 and 67 pixels wide (rows not a multiple of 8 long; 67 leaves a tile 3 wide).
+    use phong_oracle::image_io::ImageU8;
+    let mut scenes = cases();
+    for size in [61, 67] {
+        let mut s = sphere_scene(3, size, Shading::Phong);
+        s.camera.eye = DVec3::new(0.0, 0.0, 2.2);
+        s.render.background = DVec3::new(0.2, 0.4, 0.6);
+        scenes.push((format!("sphere {size} wide"), s));
+    }
+    let mut s = sphere_scene(3, 70, Shading::Phong);
+    s.render.samples_per_pixel = 9;
+    scenes.push(("nine samples".into(), s));
+    // A background beyond [0, 1] in both directions: clamped like every other value.
+    let mut s = sphere_scene(2, 40, Shading::Gouraud);
+    s.render.background = DVec3::new(-0.5, 1.5, 0.5);
+    scenes.push(("background out of range".into(), s));
+    let mut isas = vec![Isa::Portable];
+    if Isa::detect() == Isa::Avx2 {
+        isas.push(Isa::Avx2);
+    }
+    let mut img = ImageU8::new(0, 0, [0; 4]);
+    let mut distinct = std::collections::BTreeSet::new();
+    let mut truncated_differ = 0;
+    for isa in isas {
+        let opts = FastOptions {
+            isa: Some(isa),
+            ..Default::default()
+        };
+        for (name, s) in &scenes {
+            let want = fast::render(s, &opts).unwrap();
+            fast::render_into_u8(s, &opts, &mut img).unwrap();
+            let codes = ImageU8::from_image(&want);
+            assert_eq!((img.width, img.height), (codes.width, codes.height));
+            if let Some(i) = (0..codes.pixels.len()).find(|&i| img.pixels[i] != codes.pixels[i]) {
+                panic!(
+                    "{name} ({isa:?}): pixel {i} is {:?}, a PNG of the f64 image holds {:?} (from {:?})",
+                    img.pixels[i], codes.pixels[i], want.pixels[i]
+                );
+            }
+            distinct.extend(img.pixels.iter().map(|p| p[0]));
+            // The check can fail: truncating 255 v instead of rounding it gives other codes.
+            truncated_differ += want
+                .pixels
+                .iter()
+                .zip(&img.pixels)
+                .filter(|(p, q)| p.map(|c| (255.0 * c.clamp(0.0, 1.0)).floor() as u8) != **q)
+                .count();
+        }
+    }
+    assert!(truncated_differ > 1000, "{truncated_differ} pixels");
+    // The scenes reach most codes, so the comparison covers the rounding across the range.
+    assert!(
+        distinct.len() > 200,
+        "{} distinct red codes",
+        distinct.len()
+    );
+    // A non-finite colour is the same error as in an f64 image.
+    let huge = beyond_f32_scene();
+    let opts = FastOptions::default();
+    let a = fast::render(&huge, &opts).unwrap_err();
+    let b = fast::render_into_u8(&huge, &opts, &mut img).unwrap_err();
+    assert!(matches!(a, FastError::NonFinite { .. }), "{a}");
+    assert_eq!(a.to_string(), b.to_string());
+}
+
 #[test]
 fn an_f32_image_holds_the_f64_images_values() {
     // One sample per pixel: every value the fast path stores is an f32 result, so the f32 image
@@ -547,15 +631,7 @@ fn an_f32_image_holds_the_f64_images_values() {
     // mean would be, 1/16 being a power of two), so comparing with the unrounded image fails.
     assert!(same_bits(&want, &img.to_image()).is_err());
     // A non-finite colour is the same error, at the same pixel, as in an f64 image.
-    let mut huge = sphere_scene(2, 40, Shading::Phong);
-    huge.render.clamp = false;
-    for l in &mut huge.lights {
-        if let phong_oracle::scene::Light::Point { intensity, .. } = l {
-            *intensity = DVec3::splat(3e38);
-        }
-    }
-    let l = huge.lights[0];
-    huge.lights.push(l);
+    let huge = beyond_f32_scene();
     let a = fast::render(&huge, &opts).unwrap_err();
     let b = fast::render_into_f32(&huge, &opts, &mut img).unwrap_err();
     assert!(matches!(a, FastError::NonFinite { .. }), "{a}");

@@ -57,7 +57,7 @@ pub use plan::{Plan, plan};
 pub use simd::Isa;
 pub use solid::{Refusal, Solid, certify};
 
-use crate::image_io::{Image, ImageF32};
+use crate::image_io::{Image, ImageF32, ImageU8};
 use crate::scene::{Scene, Shading, Visibility};
 use std::path::PathBuf;
 
@@ -148,6 +148,19 @@ pub fn render_into_f32(
     scene: &Scene,
     opts: &FastOptions,
     img: &mut ImageF32,
+) -> Result<(), FastError> {
+    let p = plan::plan_to_render(scene, opts);
+    render::render_with(scene, render::Known::NOTHING, opts, &p, false, img)
+}
+
+/// [`render_into`] into an 8-bit image: each pixel the linear-encoded PNG codes of
+/// [`render()`]'s pixel (SPEC section 7; [`ImageU8::from_image`] of its image, bit for bit), a
+/// quarter of the bytes of an f32 image. What a GPU renderer's RGBA8 colour read-back gives, as
+/// stock pyrender's does. A non-finite colour is the same error as in an f64 image.
+pub fn render_into_u8(
+    scene: &Scene,
+    opts: &FastOptions,
+    img: &mut ImageU8,
 ) -> Result<(), FastError> {
     let p = plan::plan_to_render(scene, opts);
     render::render_with(scene, render::Known::NOTHING, opts, &p, false, img)
@@ -306,6 +319,11 @@ impl<'a> Prepared<'a> {
 
     /// [`render_into_f32`] of the prepared scene.
     pub fn render_into_f32(&self, opts: &FastOptions, img: &mut ImageF32) -> Result<(), FastError> {
+        self.render_any(opts, img)
+    }
+
+    /// [`render_into_u8`] of the prepared scene.
+    pub fn render_into_u8(&self, opts: &FastOptions, img: &mut ImageU8) -> Result<(), FastError> {
         self.render_any(opts, img)
     }
 

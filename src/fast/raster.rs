@@ -390,6 +390,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
         let found = match &mut out {
             TileOut::F64(o) => write_tile::<_, AVX>(f, buf, o, [x0, tw, th], passes),
             TileOut::F32(o) => write_tile::<_, AVX>(f, buf, o, [x0, tw, th], passes),
+            TileOut::U8(o) => write_tile::<_, AVX>(f, buf, o, [x0, tw, th], passes),
         };
         if let Some(i) = found {
             bad = Some(bad.map_or(i, |b| b.min(i)));
@@ -408,6 +409,7 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
 pub enum TileOut<'a> {
     F64(&'a mut [[f64; 4]]),
     F32(&'a mut [[f32; 4]]),
+    U8(&'a mut [[u8; 4]]),
 }
 
 /// Writes the finished tile at image column `x0`, `tw` x `th` pixels, from `buf` into `out` (the
@@ -505,16 +507,19 @@ fn write_tile<P: OutPixel, const AVX: bool>(
     bad
 }
 
-/// A pixel type the tiles write: [f64; 4] ([`crate::image_io::Image`]) or [f32; 4]
-/// ([`crate::image_io::ImageF32`]). The values given are f32 results (exact in either type) or,
-/// multi-sampled, f64 means of f32 sums (rounded once to f32 in an f32 image).
+/// A pixel type the tiles write: [f64; 4] ([`crate::image_io::Image`]), [f32; 4]
+/// ([`crate::image_io::ImageF32`]) or [u8; 4] ([`crate::image_io::ImageU8`]). The values given
+/// are f32 results (exact in the first two types) or, multi-sampled, f64 means of f32 sums
+/// (rounded once to f32 in an f32 image); an 8-bit image holds their linear PNG codes
+/// ([`crate::image_io::png_pixel`]).
 pub trait OutPixel: Copy + Send + Sync {
     /// The pixel holding `v`.
     fn from_f64(v: [f64; 4]) -> Self;
     /// Stores `v` at `p` with streaming stores (written without first being read into the cache).
     ///
     /// # Safety
-    /// `p` must be valid for writing one pixel and 16-byte aligned.
+    /// `p` must be valid for writing one pixel and aligned to 16 bytes or to the pixel's size,
+    /// whichever is smaller.
     #[cfg(target_arch = "x86_64")]
     unsafe fn stream(p: *mut Self, v: Self);
     /// Writes the first pixels of one row of a one-pass tile, every value finite, in groups of
@@ -524,7 +529,8 @@ pub trait OutPixel: Copy + Send + Sync {
     /// this pixel type has no such loop or `dst` is not 16-byte aligned.
     ///
     /// # Safety
-    /// The CPU must have AVX2; `col` and `id` hold at least `dst.len()` values.
+    /// The CPU must have AVX2 and FMA (as the AVX2 entry point's CPU has); `col` and `id` hold
+    /// at least `dst.len()` values.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> usize {
@@ -575,6 +581,102 @@ impl OutPixel for [f32; 4] {
         // is 16-byte aligned (checked).
         unsafe { f32_row_avx2(dst, col, id, bg) }
     }
+}
+
+impl OutPixel for [u8; 4] {
+    #[inline(always)]
+    fn from_f64(v: [f64; 4]) -> Self {
+        crate::image_io::png_pixel(v, crate::scene::Encoding::Linear)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn stream(p: *mut Self, v: Self) {
+        use std::arch::x86_64::_mm_stream_si32;
+        // SAFETY: the pixel's four bytes at p are writable and 4-byte aligned (the caller's
+        // promise).
+        unsafe { _mm_stream_si32(p as *mut i32, i32::from_ne_bytes(v)) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn row_avx2(dst: &mut [Self], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> usize {
+        if !(dst.as_ptr() as usize).is_multiple_of(16) {
+            return 0;
+        }
+        // SAFETY: the CPU has AVX2 and the slices are long enough (the caller's promise); dst
+        // is 16-byte aligned (checked).
+        unsafe { u8_row_avx2(dst, col, id, bg) }
+    }
+}
+
+/// [`OutPixel::row_avx2`] for an 8-bit image: eight pixels at a time, each channel's eight f32
+/// values clamped to [0, 1] and rounded to round(255 v), the round half away from zero of
+/// [`crate::image_io::encode`] (of the value widened to f64, where 255 v is exact), then packed
+/// into RGBA bytes and written as two 16-byte streaming stores. The rounding stays in f32 and is
+/// made exact: k = floor(fma(v, 255, 0.5)) is the code or one more (the fused sum is rounded
+/// once, and rounding is monotonic, so it lands on the integer above the code only when rounded
+/// up onto it), and the sign of fma(v, 255, 0.5 - k), exact since a rounding keeps the sign of a
+/// nonzero value, says which. Without that correction, some values would be a code too high: the
+/// fused sum's rounding error (up to 2^-17 near 255) exceeds the distance of 255 v + 0.5 below an
+/// integer for some f32 values (2^-24 and less). The same codes as the portable loop's
+/// [`OutPixel::from_f64`] (`tests/fast_kernels.rs`; the unit test `u8_codes_are_the_pngs`
+/// checks every f32 value near every code's boundary, and fails without the correction).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA; `dst` is 16-byte aligned; `col` and `id` hold at least
+/// `dst.len()` values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn u8_row_avx2(dst: &mut [[u8; 4]], col: [&[f32]; 3], id: &[u32], bg: [f32; 3]) -> usize {
+    use std::arch::x86_64::*;
+    let n = dst.len();
+    assert!(col.iter().all(|c| c.len() >= n) && id.len() >= n);
+    let p = dst.as_mut_ptr() as *mut __m128i;
+    let none = _mm256_set1_epi32(NONE as i32);
+    let opaque = _mm256_set1_epi32(0xff00_0000u32 as i32);
+    let bgv = [
+        _mm256_set1_ps(bg[0]),
+        _mm256_set1_ps(bg[1]),
+        _mm256_set1_ps(bg[2]),
+    ];
+    let (c255, half) = (_mm256_set1_ps(255.0), _mm256_set1_ps(0.5));
+    let mut x = 0;
+    while x + LANES <= n {
+        // SAFETY: x + 8 <= n, within every slice (asserted above); p + x / 4 is dst[x], 16-byte
+        // aligned (dst is, and x is a multiple of 8), and the 32 bytes from there are
+        // dst[x..x + 8].
+        unsafe {
+            let empty = _mm256_cmpeq_epi32(
+                _mm256_loadu_si256(id.as_ptr().add(x) as *const __m256i),
+                none,
+            );
+            let mut px = _mm256_andnot_si256(empty, opaque);
+            let mut code = [_mm256_setzero_si256(); 3];
+            for k in 0..3 {
+                let v = _mm256_blendv_ps(
+                    _mm256_loadu_ps(col[k].as_ptr().add(x)),
+                    bgv[k],
+                    _mm256_castsi256_ps(empty),
+                );
+                let v = _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(1.0));
+                let up = _mm256_floor_ps(_mm256_fmadd_ps(v, c255, half));
+                let over = _mm256_cmp_ps::<_CMP_LT_OQ>(
+                    _mm256_fmadd_ps(v, c255, _mm256_sub_ps(half, up)),
+                    _mm256_setzero_ps(),
+                );
+                // `over` is -1 in the lanes where k is one too high.
+                code[k] = _mm256_add_epi32(_mm256_cvttps_epi32(up), _mm256_castps_si256(over));
+            }
+            px = _mm256_or_si256(px, code[0]);
+            px = _mm256_or_si256(px, _mm256_slli_epi32::<8>(code[1]));
+            px = _mm256_or_si256(px, _mm256_slli_epi32::<16>(code[2]));
+            let o = p.add(x / 4);
+            _mm_stream_si128(o, _mm256_castsi256_si128(px));
+            _mm_stream_si128(o.add(1), _mm256_extracti128_si256::<1>(px));
+        }
+        x += LANES;
+    }
+    x
 }
 
 /// [`OutPixel::row_avx2`] for an f32 image: eight pixels at a time, the tile's planar colours
@@ -661,7 +763,7 @@ fn write_pixels<P: OutPixel, const CHECK: bool>(
                 any |= non_finite(v);
             }
             // SAFETY: x < dst.len(), so p + x is dst[x], borrowed mutably; it is 16-byte aligned
-            // (p is, and a pixel is 16 or 32 bytes).
+            // (p is, and a pixel is 16 or 32 bytes) or, a pixel of 4 bytes, 4-byte aligned.
             unsafe { P::stream(p.add(x), P::from_f64(v)) };
         }
         return (any != 0).then(|| first_non_finite(n, px));
@@ -1765,5 +1867,97 @@ mod tests {
             }
             assert_eq!(order, lowest_lane_walk(ids), "ids {:?}", ids.0);
         }
+    }
+
+    /// f32 values to convert: every f32 within 300 ulps of each code's boundary (255 v + 0.5
+    /// an integer: v = (k - 0.5) / 255), of 0 and of 1, a sweep of [0, 1], and values outside
+    /// it (clamped). 255 v + 0.5 is within 2^-17 of an integer only near a boundary, and the
+    /// f32 rounding of the fused sum is at most 2^-17 there, so the values where the
+    /// uncorrected rounding goes wrong are among these.
+    fn u8_test_values() -> Vec<f32> {
+        let mut v: Vec<f32> = Vec::new();
+        let around = |v: &mut Vec<f32>, c: f32| {
+            for d in -300i32..=300 {
+                let b = (c.to_bits() as i32 + d).max(0) as u32;
+                v.push(f32::from_bits(b));
+            }
+        };
+        for k in 1..=255 {
+            around(&mut v, ((k as f64 - 0.5) / 255.0) as f32);
+        }
+        around(&mut v, 0.0);
+        around(&mut v, 1.0);
+        v.extend((0..=100_000).map(|i| i as f32 / 100_000.0));
+        v.extend([
+            -0.0,
+            -1e-30,
+            -0.5,
+            -1e30,
+            1.5,
+            255.0,
+            1e30,
+            f32::MIN_POSITIVE,
+            1e-45,
+        ]);
+        v
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn u8_codes_are_the_pngs() {
+        // The AVX2 row loop of an 8-bit image gives each channel the code that a PNG of the f64
+        // value holds (linear encoding), covered pixels alpha 255 and empty ones the background
+        // with alpha 0; so does the portable `from_f64`.
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            eprintln!("no AVX2 and FMA on this CPU: the AVX2 loop is not run here");
+            return;
+        }
+        let values = u8_test_values();
+        let n = values.len() / LANES * LANES;
+        let png = |p: [f32; 4]| {
+            crate::image_io::png_pixel(p.map(f64::from), crate::scene::Encoding::Linear)
+        };
+        // Each value in each channel, the other two channels holding other values; every
+        // eleventh pixel empty (the background, an in-range value, then shows).
+        let col: [Vec<f32>; 3] =
+            [0, 1, 2].map(|k| (0..n).map(|i| values[(i + 7 * k) % n]).collect());
+        let id: Vec<u32> = (0..n).map(|i| if i % 11 == 3 { NONE } else { 0 }).collect();
+        let bg = [0.2f32, 0.5, 0.7];
+        // A 16-byte-aligned destination (the loop's requirement): a Vec of u128 as bytes.
+        let mut store = vec![0u128; n.div_ceil(4)];
+        // SAFETY: `store` holds n.div_ceil(4) * 16 >= 4 n bytes, 16-byte aligned, and [u8; 4]
+        // has no invalid values or alignment of its own.
+        let dst = unsafe { std::slice::from_raw_parts_mut(store.as_mut_ptr() as *mut [u8; 4], n) };
+        // SAFETY: the CPU has AVX2 and FMA (checked), dst is 16-byte aligned, col and id hold n.
+        let done = unsafe { u8_row_avx2(dst, [&col[0], &col[1], &col[2]], &id, bg) };
+        assert_eq!(done, n);
+        for i in 0..n {
+            let want = if id[i] == NONE {
+                png([bg[0], bg[1], bg[2], 0.0])
+            } else {
+                png([col[0][i], col[1][i], col[2][i], 1.0])
+            };
+            assert_eq!(
+                dst[i], want,
+                "pixel {i}: ({:e}, {:e}, {:e})",
+                col[0][i], col[1][i], col[2][i]
+            );
+            assert_eq!(
+                <[u8; 4]>::from_f64(if id[i] == NONE {
+                    [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0]
+                } else {
+                    [col[0][i], col[1][i], col[2][i], 1.0].map(f64::from)
+                }),
+                want
+            );
+        }
+        // The values do reach the case the correction is for: rounding the fused sum in f32
+        // without it gives some value a code one too high.
+        let uncorrected = |v: f32| (v.clamp(0.0, 1.0).mul_add(255.0, 0.5)).floor() as u8;
+        let wrong = values
+            .iter()
+            .filter(|&&v| v.is_finite() && uncorrected(v) != png([v, 0.0, 0.0, 0.0])[0])
+            .count();
+        assert!(wrong > 0, "no value here needs the correction");
     }
 }

@@ -16,7 +16,7 @@ use super::share::{ChunkVertices, SharedVertices, VertexPositions};
 use super::simd::{F8, Isa, LANES, V8};
 use super::solid::Solid;
 use super::{FastError, FastOptions};
-use crate::image_io::{Image, ImageF32};
+use crate::image_io::{Image, ImageF32, ImageU8};
 use crate::scene::{FlatColor, Scene, Shading, Visibility};
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -411,7 +411,7 @@ fn setup_fn(isa: Isa) -> SetupFn {
     }
 }
 
-/// An image the tiles can render into: [`Image`] (f64) or [`ImageF32`].
+/// An image the tiles can render into: [`Image`] (f64), [`ImageF32`] or [`ImageU8`] (8-bit).
 pub trait FastImage: Send {
     type Px: OutPixel;
     fn size(&self) -> (u32, u32);
@@ -453,6 +453,23 @@ impl FastImage for ImageF32 {
     }
     fn tile_out(rows: &mut [[f32; 4]]) -> TileOut<'_> {
         TileOut::F32(rows)
+    }
+}
+
+impl FastImage for ImageU8 {
+    type Px = [u8; 4];
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+    fn pixels_mut(&mut self) -> &mut [[u8; 4]] {
+        &mut self.pixels
+    }
+    fn reset(&mut self, width: u32, height: u32) {
+        *self = ImageU8::new(width, height, [0; 4]);
+        advise_huge_pages(&self.pixels);
+    }
+    fn tile_out(rows: &mut [[u8; 4]]) -> TileOut<'_> {
+        TileOut::U8(rows)
     }
 }
 
