@@ -602,8 +602,8 @@ impl OutPixel for [u8; 4] {
         if !(dst.as_ptr() as usize).is_multiple_of(16) {
             return 0;
         }
-        // SAFETY: the CPU has AVX2 and the slices are long enough (the caller's promise); dst
-        // is 16-byte aligned (checked).
+        // SAFETY: the CPU has AVX2 and FMA and the slices are long enough (the caller's
+        // promise); dst is 16-byte aligned (checked).
         unsafe { u8_row_avx2(dst, col, id, bg) }
     }
 }
@@ -664,7 +664,7 @@ unsafe fn u8_row_avx2(dst: &mut [[u8; 4]], col: [&[f32]; 3], id: &[u32], bg: [f3
                     _mm256_fmadd_ps(v, c255, _mm256_sub_ps(half, up)),
                     _mm256_setzero_ps(),
                 );
-                // `over` is -1 in the lanes where k is one too high.
+                // `over` is -1 in the lanes where `up` is one above the code.
                 code[k] = _mm256_add_epi32(_mm256_cvttps_epi32(up), _mm256_castps_si256(over));
             }
             px = _mm256_or_si256(px, code[0]);
@@ -1871,9 +1871,11 @@ mod tests {
 
     /// f32 values to convert: every f32 within 300 ulps of each code's boundary (255 v + 0.5
     /// an integer: v = (k - 0.5) / 255), of 0 and of 1, a sweep of [0, 1], and values outside
-    /// it (clamped). 255 v + 0.5 is within 2^-17 of an integer only near a boundary, and the
-    /// f32 rounding of the fused sum is at most 2^-17 there, so the values where the
-    /// uncorrected rounding goes wrong are among these.
+    /// it (clamped). The fused sum 255 v + 0.5 (below 256) is rounded by at most 2^-17, half an
+    /// ulp, so its floor can be wrong only where it lies within 2^-17 of an integer k, that is
+    /// where v is within 2^-17 / 255 of (k - 0.5) / 255: fewer than 2^15 / 255 < 129 ulps of v,
+    /// an ulp of v >= 0.5 / 255 being at least 2^-32. So the windows hold every f32 value where
+    /// the correction can matter.
     fn u8_test_values() -> Vec<f32> {
         let mut v: Vec<f32> = Vec::new();
         let around = |v: &mut Vec<f32>, c: f32| {
