@@ -94,7 +94,7 @@ def main():
         print(json.dumps({"rounds": rounds, "pyrender_median_ms": py, "image": a.image,
                           "modes": summary}))
         return
-    print(f"pyrender: median {py:.2f} ms over {len(rounds)} rounds; fast frames into an {a.image} image")
+    print(f"pyrender: median {py:.2f} ms over {len(rounds)} rounds; fast frames into {a.image} images")
     for m, s in summary.items():
         print(f"{m}: median {s['median_ms']:.2f} ms; x pyrender, per round: median {s['ratio_median']:.1f}x "
               f"(range {s['ratio_min']:.1f}-{s['ratio_max']:.1f}x), {s['rounds_at_30x']} of {len(rounds)} rounds at 30x or more")
