@@ -616,8 +616,9 @@ impl OutPixel for [u8; 4] {
 /// once, and rounding is monotonic, so it lands on the integer above the code only when rounded
 /// up onto it), and the sign of fma(v, 255, 0.5 - k), exact since a rounding keeps the sign of a
 /// nonzero value, says which. Without that correction, some values would be a code too high: the
-/// fused sum's rounding error (up to 2^-17 near 255) exceeds the distance of 255 v + 0.5 below an
-/// integer for some f32 values (2^-24 and less). The same codes as the portable loop's
+/// fused sum's rounding error (up to 2^-17, half an ulp below 256) exceeds the distance of
+/// 255 v + 0.5 below an integer for some f32 values (the unit test finds them, the first at
+/// v = 1.96e-3, and asserts that there are such values). The same codes as the portable loop's
 /// [`OutPixel::from_f64`] (`tests/fast_kernels.rs`; the unit test `u8_codes_are_the_pngs`
 /// checks every f32 value near every code's boundary, and fails without the correction).
 ///
@@ -1909,7 +1910,8 @@ mod tests {
     fn u8_codes_are_the_pngs() {
         // The AVX2 row loop of an 8-bit image gives each channel the code that a PNG of the f64
         // value holds (linear encoding), covered pixels alpha 255 and empty ones the background
-        // with alpha 0; so does the portable `from_f64`.
+        // with alpha 0. (The portable loop's `from_f64` is `png_pixel` itself, so it needs no
+        // comparison here; `tests/fast_kernels.rs` compares whole images of both builds.)
         if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
             eprintln!("no AVX2 and FMA on this CPU: the AVX2 loop is not run here");
             return;
@@ -1943,14 +1945,6 @@ mod tests {
                 dst[i], want,
                 "pixel {i}: ({:e}, {:e}, {:e})",
                 col[0][i], col[1][i], col[2][i]
-            );
-            assert_eq!(
-                <[u8; 4]>::from_f64(if id[i] == NONE {
-                    [bg[0] as f64, bg[1] as f64, bg[2] as f64, 0.0]
-                } else {
-                    [col[0][i], col[1][i], col[2][i], 1.0].map(f64::from)
-                }),
-                want
             );
         }
         // The values do reach the case the correction is for: rounding the fused sum in f32
