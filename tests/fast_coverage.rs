@@ -189,6 +189,53 @@ fn huge_triangles_neither_overflow_nor_lose_coverage() {
     check_coverage(&s, &c, 1).unwrap();
 }
 
+/// Large triangles' interiors, rendered as images. An edge function's value is the edge's length
+/// times the sample's distance from its line, both in 1/256 px: for the 500 px edges here it
+/// passes 2^30 (the 32-bit rows' limit) at 2^30 / (500 x 256) / 256 = 33 px from the edge, so most
+/// 8 x 8 blocks of these two triangles hold such values. There the AVX2 build tests only the
+/// edges that cut the block, in 32-bit lanes, and takes each edge that does not as covered (it
+/// had sent those blocks to its 64-bit rows). Coverage counts (`counts`) never take the AVX2
+/// rows, so this test reads coverage from the images' alpha: it must be exact, and both builds'
+/// images the same bits.
+#[test]
+fn large_triangles_interiors_are_covered_exactly_by_both_builds() {
+    let (w, h) = (512, 384);
+    // A 500 x 372 px rectangle split along its diagonal: every inner sample covered once.
+    let (a, b, c, d) = (
+        rp(6.0, 6.0),
+        rp(506.0, 6.0),
+        rp(506.0, 378.0),
+        rp(6.0, 378.0),
+    );
+    let s = flat_scene(
+        &raster_camera(w, h),
+        vec![tri([a, b, c], Shading::Flat), tri([a, c, d], Shading::Flat)],
+    );
+    let mut isas = vec![fast::Isa::Portable];
+    if fast::Isa::detect() == fast::Isa::Avx2 {
+        isas.push(fast::Isa::Avx2);
+    }
+    let mut images = Vec::new();
+    for isa in isas {
+        let opts = FastOptions {
+            isa: Some(isa),
+            ..Default::default()
+        };
+        let img = fast::render(&s, &opts).expect("fast render");
+        let covered: Vec<u32> = img.pixels.iter().map(|p| (p[3] > 0.0) as u32).collect();
+        check_coverage(&s, &covered, 1).unwrap_or_else(|e| panic!("{isa:?}: {e}"));
+        // Every sample centre of the rectangle (500 x 372 of them) lies 0.5 px inside its sides,
+        // so covered once; `check_coverage` skips the samples near the diagonal, and this count
+        // finds a hole there.
+        let n: u32 = covered.iter().sum();
+        assert_eq!(n, 500 * 372, "{isa:?}");
+        images.push(img);
+    }
+    if let [p, a] = &images[..] {
+        same_bits(p, a).unwrap();
+    }
+}
+
 #[test]
 fn tiny_triangles_tile_without_holes() {
     // 0.37-pixel cells over a 20 x 20 region: 2 triangles per cell, most smaller than a pixel and

@@ -965,14 +965,16 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
     // 32-bit edge values `row` at the window's first sample of row `ys[0]` (the callers have
     // checked that the window's values fit).
     #[cfg(target_arch = "x86_64")]
-    let avx_rows = |buf: &mut TileBuf, bx: usize, ys: [usize; 2], row: [i32; 3]| {
+    let avx_rows = |buf: &mut TileBuf, bx: usize, ys: [usize; 2], row: [i32; 3], cut: [bool; 3]| {
+        // An edge that does not cut the window is tested as the constant 0 (>= 0: covered).
+        let step = |e: usize, s: i64| if cut[e] { s as i32 } else { 0 };
         let rows = Rows8 {
             bx,
             ys,
             valid: size[0].saturating_sub(bx).min(LANES),
             row,
-            step: [0, 1, 2].map(|e| edges[e].step_y as i32),
-            step_x: [0, 1, 2].map(|e| edges[e].step_x as i32),
+            step: [0, 1, 2].map(|e| step(e, edges[e].step_y)),
+            step_x: [0, 1, 2].map(|e| step(e, edges[e].step_x)),
             id,
             key: [kc, ka, kb],
             key_lane: klane.0,
@@ -1010,7 +1012,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
         if fits {
             #[cfg(target_arch = "x86_64")]
             if AVX && !f.count {
-                avx_rows(buf, bx, [ly0, ly1], row.map(|v| v as i32));
+                avx_rows(buf, bx, [ly0, ly1], row.map(|v| v as i32), [true; 3]);
                 return;
             }
             let mut r32 = [0i32; 3];
@@ -1052,7 +1054,8 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
         while bx as i64 <= lx1 {
             // Edge values at the block's first sample, and their extremes over the block.
             let mut reject = false;
-            let mut full = true;
+            // The edges with a negative value somewhere in the block.
+            let mut cut = [false; 3];
             let mut eb = [0i64; 3];
             for (e, edge) in edges.iter().enumerate() {
                 let v = edge.e0 + bx as i64 * edge.step_x + by as i64 * edge.step_y;
@@ -1065,7 +1068,7 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                     reject = true;
                 }
                 if lo < 0 {
-                    full = false;
+                    cut[e] = true;
                 }
             }
             // Only the rows of the block inside the triangle's bounding box.
@@ -1073,18 +1076,32 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
             let r1 = (ly1 - by).min(BLOCK - 1);
             #[cfg(target_arch = "x86_64")]
             if AVX && !f.count && !reject {
-                // The block's rows in 32-bit lanes when their edge values provably fit (as in
-                // the narrow path); a fully covered block gives `valid` lanes from the edge test
-                // too (all its values are >= 0).
-                let row = [0, 1, 2].map(|e| eb[e] + r0 as i64 * edges[e].step_y);
+                // The block's rows in 32-bit lanes when the values of the edges that cut it
+                // provably fit (as in the narrow path). An edge that does not cut the block
+                // (all its values over the block are >= 0) covers every sample of it: it is
+                // tested as the constant 0, whatever the size of its values. Far inside a large
+                // triangle those exceed 2^30 and had sent whole blocks to the 64-bit rows. A cut
+                // edge's values over the block lie in [lo, hi] with lo < 0 <= hi, so they are at
+                // most hi - lo = 7 (|step_x| + |step_y|) in magnitude, and the test below adds
+                // at most as much again: it holds for every edge with |dx| + |dy| under 2^30 /
+                // (14 x 256 x 256) = 1,170 px (one sample a pixel). The same integers' signs
+                // either way, so the same coverage and the same bits.
+                let row = [0, 1, 2].map(|e| {
+                    if cut[e] {
+                        eb[e] + r0 as i64 * edges[e].step_y
+                    } else {
+                        0
+                    }
+                });
                 let fits = (0..3).all(|e| {
-                    row[e].abs()
-                        + (LANES as i64 - 1) * edges[e].step_x.abs()
-                        + (r1 - r0) as i64 * edges[e].step_y.abs()
-                        < 1 << 30
+                    !cut[e]
+                        || row[e].abs()
+                            + (LANES as i64 - 1) * edges[e].step_x.abs()
+                            + (r1 - r0) as i64 * edges[e].step_y.abs()
+                            < 1 << 30
                 });
                 if fits {
-                    avx_rows(buf, bx, [by + r0, by + r1], row.map(|v| v as i32));
+                    avx_rows(buf, bx, [by + r0, by + r1], row.map(|v| v as i32), cut);
                     bx += BLOCK;
                     continue;
                 }
@@ -1093,16 +1110,12 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                 let valid_x = M8::first(size[0].saturating_sub(bx).min(LANES));
                 for r in r0..=r1 {
                     let y = by + r;
-                    let cov = if full {
-                        valid_x
-                    } else {
-                        let mut m = valid_x;
-                        for e in 0..3 {
-                            let row = eb[e] + r as i64 * edges[e].step_y;
-                            m = m & (I8::splat(row) + lane_e[e]).non_negative();
-                        }
-                        m
-                    };
+                    // Only the edges that cut the block (none for a fully covered one).
+                    let mut cov = valid_x;
+                    for e in (0..3).filter(|&e| cut[e]) {
+                        let row = eb[e] + r as i64 * edges[e].step_y;
+                        cov = cov & (I8::splat(row) + lane_e[e]).non_negative();
+                    }
                     samples::<ORDERED>(f, buf, bx, y, cov, ids, depth_row);
                 }
             }
