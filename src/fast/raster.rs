@@ -1064,43 +1064,49 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
                 let spany = (BLOCK as i64 - 1) * edge.step_y;
                 let lo = v + span.min(0) + spany.min(0);
                 let hi = v + span.max(0) + spany.max(0);
-                if hi < 0 {
-                    reject = true;
-                }
-                if lo < 0 {
-                    cut[e] = true;
-                }
+                // As assignments, not branches (an `if` setting `cut[e]` compiled to a branch
+                // that cachegrind's simulator counted mispredicted at 28% of its runs).
+                reject |= hi < 0;
+                cut[e] = lo < 0;
             }
             // Only the rows of the block inside the triangle's bounding box.
             let r0 = ly0.saturating_sub(by);
             let r1 = (ly1 - by).min(BLOCK - 1);
             #[cfg(target_arch = "x86_64")]
             if AVX && !f.count && !reject {
-                // The block's rows in 32-bit lanes when the values of the edges that cut it
-                // provably fit (as in the narrow path). An edge that does not cut the block
-                // (all its values over the block are >= 0) covers every sample of it: it is
-                // tested as the constant 0, whatever the size of its values. Far inside a large
-                // triangle those exceed 2^30 and had sent whole blocks to the 64-bit rows. A cut
-                // edge's values over the block lie in [lo, hi] with lo < 0 <= hi, so they are at
-                // most hi - lo = 7 (|step_x| + |step_y|) in magnitude, and the test below adds
-                // at most as much again: it holds for every edge with |dx| + |dy| under 2^30 /
-                // (14 x 256 x 256) = 1,170 px (one sample a pixel). The same integers' signs
-                // either way, so the same coverage and the same bits.
-                let row = [0, 1, 2].map(|e| {
-                    if cut[e] {
-                        eb[e] + r0 as i64 * edges[e].step_y
-                    } else {
-                        0
-                    }
-                });
-                let fits = (0..3).all(|e| {
-                    !cut[e]
-                        || row[e].abs()
-                            + (LANES as i64 - 1) * edges[e].step_x.abs()
-                            + (r1 - r0) as i64 * edges[e].step_y.abs()
-                            < 1 << 30
-                });
-                if fits {
+                // The block's rows in 32-bit lanes when their edge values provably fit (as in
+                // the narrow path); a fully covered block gives `valid` lanes from the edge test
+                // too (all its values are >= 0).
+                let bound = |e: usize, row: i64| {
+                    row.abs()
+                        + (LANES as i64 - 1) * edges[e].step_x.abs()
+                        + (r1 - r0) as i64 * edges[e].step_y.abs()
+                };
+                let row = [0, 1, 2].map(|e| eb[e] + r0 as i64 * edges[e].step_y);
+                if (0..3).all(|e| bound(e, row[e]) < 1 << 30) {
+                    avx_rows(
+                        buf,
+                        bx,
+                        [by + r0, by + r1],
+                        row.map(|v| v as i32),
+                        [true; 3],
+                    );
+                    bx += BLOCK;
+                    continue;
+                }
+                // Far inside a large triangle the values pass 2^30, and such blocks had gone to
+                // the 64-bit rows below. An edge that does not cut the block (all its values
+                // over it are >= 0) covers every sample of it, so it is tested as the constant
+                // 0, whatever the size of its values; the rows run in 32-bit lanes when the
+                // edges that do cut it fit. A cut edge's values over the block lie in [lo, hi]
+                // with lo < 0 <= hi, so they are at most hi - lo = 7 (|step_x| + |step_y|) in
+                // magnitude, and `bound` adds at most as much again: this holds for every edge
+                // with |dx| + |dy| under 2^30 / (14 x 256 x 256) = 1,170 px (one sample a
+                // pixel). The same integers' signs either way, so the same coverage and bits.
+                // Tried only after the test above, which blocks of small triangles pass: done
+                // first for every block, it cost the 81,920-triangle peer scene ~1%.
+                let row = [0, 1, 2].map(|e| if cut[e] { row[e] } else { 0 });
+                if (0..3).all(|e| !cut[e] || bound(e, row[e]) < 1 << 30) {
                     avx_rows(buf, bx, [by + r0, by + r1], row.map(|v| v as i32), cut);
                     bx += BLOCK;
                     continue;
