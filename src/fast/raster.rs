@@ -962,8 +962,9 @@ fn visibility<const ORDERED: bool, const AVX: bool>(
         |bx: usize, y: usize| F8::splat((kc + ka * bx as f64 + kb * y as f64) as f32) + klane;
     let (ly0, ly1) = (ly0 as usize, ly1 as usize);
     // The rows `ys` of the 8-sample window at tile-local column `bx` by `rows_avx2`, from the
-    // 32-bit edge values `row` at the window's first sample of row `ys[0]` (the callers have
-    // checked that the window's values fit).
+    // 32-bit edge values `row` at the window's first sample of row `ys[0]`. Only the edges in
+    // `cut` are tested; the callers pass the others (>= 0 over the whole window) with `row` 0, and
+    // have checked that the tested edges' values fit.
     #[cfg(target_arch = "x86_64")]
     let avx_rows = |buf: &mut TileBuf, bx: usize, ys: [usize; 2], row: [i32; 3], cut: [bool; 3]| {
         // An edge that does not cut the window is tested as the constant 0 (>= 0: covered).
