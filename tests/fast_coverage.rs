@@ -190,11 +190,12 @@ fn huge_triangles_neither_overflow_nor_lose_coverage() {
 }
 
 /// Large triangles' interiors, rendered as images. An edge function's value is the edge's length
-/// times the sample's distance from its line, both in 1/256 px: for the 500 px edges here it
-/// passes 2^30 (the 32-bit rows' limit) at 2^30 / (500 x 256) / 256 = 33 px from the edge, so most
-/// 8 x 8 blocks of these two triangles hold such values. There the AVX2 build tests only the
-/// edges that cut the block, in 32-bit lanes, and takes each edge that does not as covered (it
-/// had sent those blocks to its 64-bit rows). Coverage counts (`counts`) never take the AVX2
+/// times the sample's distance from its line, both in 1/256 px (2^30, the 32-bit rows' limit, is
+/// 33 px from a 500 px edge), and a triangle's three values sum to twice its area at every
+/// sample. Here that is 2 x 93,000 px^2 x 256^2, so at every sample one value is at least a third
+/// of it, 4.1e9 > 2^30: every 8 x 8 block of these two triangles fails the plain 32-bit check.
+/// There the AVX2 build tests only the edges that cut the block, in 32-bit lanes, and takes each
+/// edge that does not as covered (it had sent those blocks to its 64-bit rows). Coverage counts (`counts`) never take the AVX2
 /// rows, so this test reads coverage from the images' alpha: it must be exact, and both builds'
 /// images the same bits.
 #[test]
@@ -211,12 +212,8 @@ fn large_triangles_interiors_are_covered_exactly_by_both_builds() {
         &raster_camera(w, h),
         vec![tri([a, b, c], Shading::Flat), tri([a, c, d], Shading::Flat)],
     );
-    let mut isas = vec![fast::Isa::Portable];
-    if fast::Isa::detect() == fast::Isa::Avx2 {
-        isas.push(fast::Isa::Avx2);
-    }
     let mut images = Vec::new();
-    for isa in isas {
+    for isa in isas() {
         let opts = FastOptions {
             isa: Some(isa),
             ..Default::default()

@@ -553,14 +553,10 @@ fn an_8bit_image_holds_the_png_codes_of_the_f64_image() {
     let mut s = sphere_scene(2, 40, Shading::Gouraud);
     s.render.background = DVec3::new(-0.5, 1.5, 0.5);
     scenes.push(("background out of range".into(), s));
-    let mut isas = vec![Isa::Portable];
-    if Isa::detect() == Isa::Avx2 {
-        isas.push(Isa::Avx2);
-    }
     let mut img = ImageU8::new(0, 0, [0; 4]);
     let mut distinct = std::collections::BTreeSet::new();
     let mut truncated_differ = 0;
-    for isa in isas {
+    for isa in isas() {
         let opts = FastOptions {
             isa: Some(isa),
             ..Default::default()

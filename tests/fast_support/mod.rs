@@ -32,6 +32,17 @@ pub fn same_bits(a: &Image, b: &Image) -> Result<(), String> {
     Ok(())
 }
 
+/// The instruction sets this CPU runs: the portable code always, the AVX2 build where the CPU
+/// has AVX2 and FMA. For tests that hold the two to the same bits.
+pub fn isas() -> Vec<phong_oracle::fast::Isa> {
+    use phong_oracle::fast::Isa;
+    let mut v = vec![Isa::Portable];
+    if Isa::detect() == Isa::Avx2 {
+        v.push(Isa::Avx2);
+    }
+    v
+}
+
 /// Parses scene text (panics with the error: test input is ours).
 pub fn scene(text: &str) -> Scene {
     match scene::parse_str(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}")) {
