@@ -335,13 +335,70 @@ fn read_exr(path: &Path) -> Result<Image, ImageError> {
 /// Writes `img` atomically as PNG (8-bit RGBA with `encoding`) or EXR (f32 linear RGBA), by
 /// extension. Non-finite values are an error, not a file.
 pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageError> {
+    write_pixels(path, Pixels::F64(img), encoding)
+}
+
+/// [`write`] of an f32 image ([`ImageF32`], as the fast renderer renders into): the same file as
+/// [`write`] of [`ImageF32::to_image`], without the f64 copy. An EXR holds these f32 values.
+pub fn write_f32(path: &Path, img: &ImageF32, encoding: Encoding) -> Result<(), ImageError> {
+    write_pixels(path, Pixels::F32(img), encoding)
+}
+
+/// Writes an 8-bit image ([`ImageU8`]: the codes of a PNG with the `linear` encoding) atomically
+/// as that PNG: the same file as [`write`] of the f64 image whose codes they are. Only a `.png`
+/// path: an EXR written from 8-bit codes would hold less than the image it claims to be.
+pub fn write_u8(path: &Path, img: &ImageU8) -> Result<(), ImageError> {
+    write_pixels(path, Pixels::U8(img), Encoding::Linear)
+}
+
+/// The pixels [`write_pixels`] writes.
+#[derive(Clone, Copy)]
+enum Pixels<'a> {
+    F64(&'a Image),
+    F32(&'a ImageF32),
+    /// Only ever written as a PNG with the `linear` encoding (what the codes are).
+    U8(&'a ImageU8),
+}
+
+impl Pixels<'_> {
+    fn size(self) -> (u32, u32) {
+        match self {
+            Pixels::F64(i) => (i.width, i.height),
+            Pixels::F32(i) => (i.width, i.height),
+            Pixels::U8(i) => (i.width, i.height),
+        }
+    }
+
+    /// The index of the first pixel with a non-finite value.
+    fn first_non_finite(self) -> Option<usize> {
+        match self {
+            Pixels::F64(i) => i
+                .pixels
+                .iter()
+                .position(|p| p.iter().any(|v| !v.is_finite())),
+            Pixels::F32(i) => i
+                .pixels
+                .iter()
+                .position(|p| p.iter().any(|v| !v.is_finite())),
+            Pixels::U8(_) => None,
+        }
+    }
+}
+
+/// The one writer behind [`write`], [`write_f32`] and [`write_u8`]: each pixel's PNG codes are
+/// [`png_pixel`] of its value (an f32 widened exactly to f64 first, 8-bit codes as they are), its
+/// EXR values the f32 nearest it, so each form of one image gives the same file.
+fn write_pixels(path: &Path, px: Pixels, encoding: Encoding) -> Result<(), ImageError> {
     let format = Format::of(path)?;
-    if let Some(i) = img
-        .pixels
-        .iter()
-        .position(|p| p.iter().any(|v| !v.is_finite()))
-    {
-        let w = img.width as usize;
+    if matches!(px, Pixels::U8(_)) && format != Format::Png {
+        return Err(ImageError::Write {
+            path: path.into(),
+            message: "an 8-bit image is written as PNG only".into(),
+        });
+    }
+    let (width, height) = px.size();
+    if let Some(i) = px.first_non_finite() {
+        let w = width as usize;
         return Err(ImageError::Write {
             path: path.into(),
             message: format!(
@@ -370,19 +427,42 @@ pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageEr
         .map_err(|e| werr(format!("cannot create a file in {}: {e}", dir.display())))?;
     match format {
         Format::Png => {
-            let mut buf = image::RgbaImage::new(img.width, img.height);
-            for (dst, src) in buf.pixels_mut().zip(&img.pixels) {
-                dst.0 = png_pixel(*src, encoding);
+            let mut buf = image::RgbaImage::new(width, height);
+            let dst = buf.pixels_mut();
+            match px {
+                Pixels::F64(i) => {
+                    for (d, s) in dst.zip(&i.pixels) {
+                        d.0 = png_pixel(*s, encoding);
+                    }
+                }
+                Pixels::F32(i) => {
+                    for (d, s) in dst.zip(&i.pixels) {
+                        d.0 = png_pixel(s.map(f64::from), encoding);
+                    }
+                }
+                Pixels::U8(i) => {
+                    debug_assert_eq!(encoding, Encoding::Linear);
+                    for (d, s) in dst.zip(&i.pixels) {
+                        d.0 = *s;
+                    }
+                }
             }
             buf.save_with_format(tmp.path(), image::ImageFormat::Png)
                 .map_err(|e| werr(e.to_string()))?;
         }
         Format::Exr => {
             use exr::prelude::*;
-            let w = img.width as usize;
+            let w = width as usize;
+            let at = |i: usize| -> [f32; 4] {
+                match px {
+                    Pixels::F64(img) => img.pixels[i].map(|v| v as f32),
+                    Pixels::F32(img) => img.pixels[i],
+                    Pixels::U8(_) => unreachable!("refused above: 8-bit codes go to a PNG"),
+                }
+            };
             let channels = SpecificChannels::rgba(|Vec2(x, y): Vec2<usize>| {
-                let p = img.pixels[y * w + x];
-                (p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32)
+                let p = at(y * w + x);
+                (p[0], p[1], p[2], p[3])
             });
             // The crate's default encoding (RLE, 64 x 64 tiles) with the tiles written in
             // increasing order: by default they go out in whichever order the compressing
@@ -392,7 +472,7 @@ pub fn write(path: &Path, img: &Image, encoding: Encoding) -> Result<(), ImageEr
                 line_order: LineOrder::Increasing,
                 ..Encoding::FAST_LOSSLESS
             };
-            Image::from_encoded_channels((w, img.height as usize), encoding, channels)
+            Image::from_encoded_channels((w, height as usize), encoding, channels)
                 .write()
                 .to_file(tmp.path())
                 .map_err(|e| werr(e.to_string()))?;
@@ -454,6 +534,32 @@ mod tests {
             read(&paths[0], Encoding::Linear).unwrap().pixels.len(),
             (w * h) as usize
         );
+    }
+
+    /// The f32 and 8-bit writers refuse what they cannot write as the f64 one does: an error
+    /// naming the file, and no file (neither the target nor a temporary one left beside it).
+    #[test]
+    fn f32_and_u8_writers_refuse_without_a_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut f = ImageF32::new(3, 2, [0.5, 0.5, 0.5, 1.0]);
+        f.pixels[4][1] = f32::NAN;
+        let exr = dir.path().join("nan.exr");
+        let e = write_f32(&exr, &f, Encoding::Linear)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nan.exr") && e.contains("pixel (1, 1)"), "{e}");
+        let u = ImageU8::new(3, 2, [1, 2, 3, 255]);
+        let e = write_u8(&exr, &u).unwrap_err().to_string();
+        assert!(e.contains("nan.exr") && e.contains("PNG only"), "{e}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        // And what they can write reads back as the values they were given.
+        let png = dir.path().join("u8.png");
+        write_u8(&png, &u).unwrap();
+        let back = read(&png, Encoding::Linear).unwrap();
+        assert_eq!(ImageU8::from_image(&back), u);
+        f.pixels[4][1] = 0.25;
+        write_f32(&exr, &f, Encoding::Linear).unwrap();
+        assert_eq!(read(&exr, Encoding::Linear).unwrap(), f.to_image());
     }
 
     #[test]

@@ -175,3 +175,67 @@ fn every_fixture_scene_renders_fast_close_to_the_reference() {
         );
     }
 }
+
+#[test]
+fn writes_the_files_that_the_f64_image_gives() {
+    // `render --renderer fast` renders into the image that its output holds: the 8-bit codes for
+    // a PNG with the `linear` encoding, f32 values for an EXR, the f64 image only for an sRGB
+    // PNG. Each file must be byte for byte the one that `image_io::write` of the f64 image gives
+    // (`fast::Prepared::render`, the library's own image), and `covered_pixels` that image's
+    // count of pixels with alpha > 0. Scenes: one sample a pixel (tutorial7), four with
+    // fractional alpha at the edges (colored_two_lights), and both again with `--spp 9` and
+    // `--spp 256` (where a pixel with one sample covered has alpha 1/256, the 8-bit code 1: the
+    // smallest coverage the count must see), in each encoding.
+    use phong_oracle::fast::{FastOptions, Prepared};
+    use phong_oracle::image_io;
+    use phong_oracle::scene::{self, Encoding};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(fixture("icosphere.obj"), dir.path().join("icosphere.obj")).unwrap();
+    let mut checked = 0;
+    for name in ["tutorial7.toml", "colored_two_lights.toml"] {
+        for srgb in [false, true] {
+            // The scene in a temporary directory beside the mesh it names, with `encoding =
+            // "srgb"` set in its [render] table for the sRGB case.
+            let src = std::fs::read_to_string(fixture(name)).unwrap();
+            assert!(src.contains("\n[render]\n"), "{name}: no [render] table");
+            let toml = if srgb {
+                src.replace("\n[render]\n", "\n[render]\nencoding = \"srgb\"\n")
+            } else {
+                src
+            };
+            let path = dir.path().join(name);
+            std::fs::write(&path, toml).unwrap();
+            let sc = scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(sc.render.encoding == Encoding::Srgb, srgb, "{name}");
+            for spp in [None, Some(9), Some(256)] {
+                let opts = FastOptions {
+                    spp,
+                    ..Default::default()
+                };
+                let want = Prepared::new(&sc).render(&opts).unwrap();
+                let want_covered = want.pixels.iter().filter(|p| p[3] > 0.0).count();
+                for ext in ["png", "exr"] {
+                    let ours = dir.path().join(format!("cli.{ext}"));
+                    let lib = dir.path().join(format!("lib.{ext}"));
+                    let spp_arg = spp.map(|n| n.to_string());
+                    let mut extra = vec!["--json"];
+                    if let Some(n) = &spp_arg {
+                        extra.extend(["--spp", n]);
+                    }
+                    let o = render_fast(&path, &ours, &extra);
+                    assert_eq!(o.status.code(), Some(0), "{name}: {}", text(&o.stderr));
+                    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+                    image_io::write(&lib, &want, sc.render.encoding).unwrap();
+                    let what = format!("{name}, srgb {srgb}, spp {spp:?}, .{ext}");
+                    assert!(
+                        std::fs::read(&ours).unwrap() == std::fs::read(&lib).unwrap(),
+                        "{what}: the CLI's file differs from image_io::write of the f64 image"
+                    );
+                    assert_eq!(v["covered_pixels"], want_covered, "{what}");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 24);
+}

@@ -7,8 +7,8 @@
 use super::Outcome;
 use anyhow::Context;
 use phong_oracle::fast::{self, FastOptions};
-use phong_oracle::image_io::{self, Format};
-use phong_oracle::scene::{Scene, Shading, Visibility};
+use phong_oracle::image_io::{self, Format, Image, ImageF32, ImageU8};
+use phong_oracle::scene::{Encoding, Scene, Shading, Visibility};
 use std::path::Path;
 use std::time::Instant;
 
@@ -40,12 +40,18 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
     if r.explain && !r.json {
         eprintln!("{plan}");
     }
-    let start = Instant::now();
-    let img = prepared.render(&opts)?;
-    let time_ms = start.elapsed().as_secs_f64() * 1e3;
-    image_io::write(r.output, &img, scene.render.encoding)
-        .with_context(|| format!("rendering {}", r.scene_path.display()))?;
-    let covered = img.pixels.iter().filter(|p| p[3] > 0.0).count();
+    let (rendered, time_ms) = render(&prepared, &opts, r.format, scene.render.encoding)?;
+    let (width, height, covered) = match &rendered {
+        Rendered::F64(i) => (i.width, i.height, covered(&i.pixels, |a| a > 0.0)),
+        Rendered::F32(i) => (i.width, i.height, covered(&i.pixels, |a| a > 0.0)),
+        Rendered::U8(i) => (i.width, i.height, covered(&i.pixels, |a| a > 0)),
+    };
+    match &rendered {
+        Rendered::F64(i) => image_io::write(r.output, i, scene.render.encoding),
+        Rendered::F32(i) => image_io::write_f32(r.output, i, scene.render.encoding),
+        Rendered::U8(i) => image_io::write_u8(r.output, i),
+    }
+    .with_context(|| format!("rendering {}", r.scene_path.display()))?;
     let spp = plan.k * plan.k;
     let visibility = match plan.visibility {
         Visibility::ZBuffer => "zbuffer",
@@ -65,8 +71,8 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
             "scene": r.scene_path.display().to_string(),
             "output": r.output.display().to_string(),
             "format": match r.format { Format::Png => "png", Format::Exr => "exr" },
-            "width": img.width,
-            "height": img.height,
+            "width": width,
+            "height": height,
             "renderer": "fast",
             "shading": shading,
             "visibility": visibility,
@@ -98,10 +104,57 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
             "{} -> {}: {} x {}, fast, {shading} shading, {visibility}, {spp} spp, {} triangles, {covered} covered pixels, {time_ms:.1} ms",
             r.scene_path.display(),
             r.output.display(),
-            img.width,
-            img.height,
+            width,
+            height,
             scene.triangles.len(),
         );
     }
     Ok(Outcome::Pass)
+}
+
+/// The fast image, in the form the output file needs.
+enum Rendered {
+    F64(Image),
+    F32(ImageF32),
+    U8(ImageU8),
+}
+
+/// Renders `prepared` straight into the image that the output holds, with the render's time in
+/// ms. A PNG with the `linear` encoding holds the 8-bit codes that [`ImageU8`] holds (the same
+/// bytes as the f64 image's PNG: `fast::render_into_u8`), an EXR the f32 values of
+/// [`ImageF32`] (the f64 image's values rounded to f32, which is what an EXR of it stores): a
+/// quarter and a half of the f64 image's memory (at 1024 x 1024, 4 and 16 MB against 32 MB).
+/// A PNG with the `srgb` encoding is encoded from the f64 image: a multi-sampled pixel's mean
+/// is an f64 there, and encoding its f32 rounding could move a value that lies within an f32
+/// rounding of a code boundary to the other code.
+fn render(
+    prepared: &fast::Prepared,
+    opts: &FastOptions,
+    format: Format,
+    encoding: Encoding,
+) -> anyhow::Result<(Rendered, f64)> {
+    let start = Instant::now();
+    let rendered = match (format, encoding) {
+        (Format::Png, Encoding::Linear) => {
+            let mut img = ImageU8::new(0, 0, [0; 4]);
+            prepared.render_into_u8(opts, &mut img)?;
+            Rendered::U8(img)
+        }
+        (Format::Exr, _) => {
+            let mut img = ImageF32::new(0, 0, [0.0; 4]);
+            prepared.render_into_f32(opts, &mut img)?;
+            Rendered::F32(img)
+        }
+        (Format::Png, Encoding::Srgb) => Rendered::F64(prepared.render(opts)?),
+    };
+    Ok((rendered, start.elapsed().as_secs_f64() * 1e3))
+}
+
+const _: () = assert!(phong_oracle::scene::MAX_SAMPLES_PER_PIXEL <= 256);
+
+/// How many pixels have a coverage (alpha) that `covered` accepts. In an 8-bit image the alpha
+/// code is round(255 a) of a = m / k^2, m of the k^2 <= 256 samples covered, so it is 0 exactly
+/// when a is: 255 / 256 rounds to 1. The same count from each image.
+fn covered<T: Copy>(pixels: &[[T; 4]], covered: impl Fn(T) -> bool) -> usize {
+    pixels.iter().filter(|p| covered(p[3])).count()
 }
