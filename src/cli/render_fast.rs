@@ -122,11 +122,12 @@ enum Rendered {
 /// Renders `prepared` straight into the image that the output holds, with the render's time in
 /// ms. A PNG with the `linear` encoding holds the 8-bit codes that [`ImageU8`] holds (the same
 /// bytes as the f64 image's PNG: `fast::render_into_u8`), an EXR the f32 values of
-/// [`ImageF32`] (the f64 image's values rounded to f32, which is what an EXR of it stores): a
-/// quarter and a half of the f64 image's memory (at 1024 x 1024, 4 and 16 MB against 32 MB).
+/// [`ImageF32`] (the f64 image's values rounded to f32, which is what an EXR of it stores): an
+/// eighth and a half of the f64 image's memory (at 1024 x 1024, 4 and 16 MB against 32 MB).
 /// A PNG with the `srgb` encoding is encoded from the f64 image: a multi-sampled pixel's mean
 /// is an f64 there, and encoding its f32 rounding could move a value that lies within an f32
-/// rounding of a code boundary to the other code.
+/// rounding of a code boundary to the other code (none of the 3.1M channel codes of the
+/// 81,920-triangle sphere at 1024 x 1024 moved at 4, 9 or 16 spp, but nothing rules it out).
 fn render(
     prepared: &fast::Prepared,
     opts: &FastOptions,
@@ -152,9 +153,9 @@ fn render(
 
 const _: () = assert!(phong_oracle::scene::MAX_SAMPLES_PER_PIXEL <= 256);
 
-/// How many pixels have a coverage (alpha) that `covered` accepts. In an 8-bit image the alpha
+/// How many pixels have a coverage (alpha) that `is_covered` accepts. In an 8-bit image the alpha
 /// code is round(255 a) of a = m / k^2, m of the k^2 <= 256 samples covered, so it is 0 exactly
 /// when a is: 255 / 256 rounds to 1. The same count from each image.
-fn covered<T: Copy>(pixels: &[[T; 4]], covered: impl Fn(T) -> bool) -> usize {
-    pixels.iter().filter(|p| covered(p[3])).count()
+fn covered<T: Copy>(pixels: &[[T; 4]], is_covered: impl Fn(T) -> bool) -> usize {
+    pixels.iter().filter(|p| is_covered(p[3])).count()
 }
