@@ -7,14 +7,16 @@
 Each round runs `scripts/bench_pyrender.py --runs 10 --stock` (in the project's venv; its median
 frame) and then, for each mode, `examples/fast_frame -- 20 MODE reused peer IMAGE` (its median
 frame), and takes the ratio pyrender / fast of that round. IMAGE is the image the fast frames
-render into: `f64` (the default, 32 bytes a pixel, what `render --renderer fast` renders into),
-`f32` (16 bytes a pixel, like the patched peer's RGBA32F read-back) or `u8` (the linear PNG
-codes, 4 bytes a pixel, like stock pyrender's RGBA8 colour read-back; it also reads back a float
-depth, 8 bytes a pixel in all). The machine is shared and its speed drifts
-from second to second, so only measurements taken seconds apart are set against each other,
-and the summary is the median over rounds of those per-round ratios (with their range), not a
-ratio of separately taken medians. Both sides are medians of their frames: a descheduled frame
-moves a mean, not a median.
+render into: `f64` (the default, 32 bytes a pixel, what `render --renderer fast` renders an sRGB
+PNG from), `f32` (16 bytes a pixel, like the patched peer's RGBA32F read-back) or `u8` (the linear
+PNG codes, 4 bytes a pixel, like stock pyrender's RGBA8 colour read-back; it also reads back a
+float depth, 8 bytes a pixel in all). The machine is shared and its speed drifts from second to
+second, so only measurements taken seconds apart are set against each other, and the summary is the
+median over rounds of those per-round ratios (with their range), not a ratio of separately taken
+medians. Both sides are medians of their frames: a descheduled frame moves a mean, not a median.
+The first line gives the UTC start and the host's CPU (`started` and `host` in the JSON): the
+sessions do not all run on the same machine, and both renderers' speed differs between CPUs
+(pyrender 112-123 ms on a Zen 5, 198-206 ms on a Zen 3, 2026-12-24).
 
 Build the binary first: `cargo build --release --example fast_frame` (the default path).
 """
@@ -24,6 +26,7 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -43,6 +46,37 @@ def fast_ms(binary, mode, image):
     # "<mean> ms per frame (mean; median <median> ms, fastest <fastest> ms; ..."
     words = out.split()
     return float(words[words.index("median") + 1])
+
+
+def host():
+    """The CPU this run measured, from /proc/cpuinfo: the sessions do not all run on the same
+    machine, and figures from different CPUs are not comparable (both renderers' speed moves,
+    not only ours)."""
+    info = {}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if not line.strip():
+                    break  # the first CPU's block is enough
+                key, _, value = line.partition(":")
+                info[key.strip()] = value.strip()
+    except OSError:
+        return {"cpu": "unknown", "cpus": os.cpu_count()}
+    flags = info.get("flags", "").split()
+    return {
+        "cpu": info.get("model name", "unknown"),
+        "family": info.get("cpu family"),
+        "model": info.get("model"),
+        "cpus": os.cpu_count(),
+        "avx512": "avx512f" in flags,
+    }
+
+
+def describe(h):
+    if "family" not in h:
+        return f"{h['cpu']}, {h['cpus']} CPUs"
+    return (f"{h['cpu']} (CPU family {h['family']}, model {h['model']}), {h['cpus']} CPUs, "
+            f"AVX-512 {'yes' if h['avx512'] else 'no'}")
 
 
 def fail(msg):
@@ -70,6 +104,10 @@ def main():
     for m in modes:
         if m not in ("phong", "gouraud", "flat"):
             fail(f"--modes: {m!r} is not one of phong, gouraud, flat")
+    machine = host()
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    if not a.json:
+        print(f"{started}; host: {describe(machine)}", flush=True)
     rounds = []
     for r in range(a.rounds):
         row = {"pyrender_ms": pyrender_ms(python)}
@@ -91,8 +129,8 @@ def main():
         }
     py = statistics.median(row["pyrender_ms"] for row in rounds)
     if a.json:
-        print(json.dumps({"rounds": rounds, "pyrender_median_ms": py, "image": a.image,
-                          "modes": summary}))
+        print(json.dumps({"started": started, "host": machine, "rounds": rounds,
+                          "pyrender_median_ms": py, "image": a.image, "modes": summary}))
         return
     print(f"pyrender: median {py:.2f} ms over {len(rounds)} rounds; fast frames into {a.image} images")
     for m, s in summary.items():
