@@ -195,9 +195,9 @@ fn huge_triangles_neither_overflow_nor_lose_coverage() {
 /// sample. Here that is 2 x 93,000 px^2 x 256^2, so at every sample one value is at least a third
 /// of it, 4.1e9 > 2^30: every 8 x 8 block of these two triangles fails the plain 32-bit check.
 /// There the AVX2 build tests only the edges that cut the block, in 32-bit lanes, and takes each
-/// edge that does not as covered (it had sent those blocks to its 64-bit rows). Coverage counts (`counts`) never take the AVX2
-/// rows, so this test reads coverage from the images' alpha: it must be exact, and both builds'
-/// images the same bits.
+/// edge that does not as covered (it had sent those blocks to its 64-bit rows). Coverage counts
+/// (`counts`) never take the AVX2 rows, so this test reads coverage from the images' alpha: it
+/// must be exact, and both builds' images the same bits (compared where the CPU has AVX2).
 #[test]
 fn large_triangles_interiors_are_covered_exactly_by_both_builds() {
     let (w, h) = (512, 384);

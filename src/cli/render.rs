@@ -129,7 +129,7 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
     let elapsed = start.elapsed();
     image_io::write(&a.output, &img, scene.render.encoding)
         .with_context(|| format!("rendering {}", a.scene.display()))?;
-    let covered = img.pixels.iter().filter(|p| p[3] > 0.0).count();
+    let covered = super::render_fast::covered(&img.pixels, |a| a > 0.0);
     let spp = render::effective_spp(&scene, &opts);
     let shading = opts.shading.map_or_else(
         || {

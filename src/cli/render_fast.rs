@@ -156,6 +156,6 @@ const _: () = assert!(phong_oracle::scene::MAX_SAMPLES_PER_PIXEL <= 256);
 /// How many pixels have a coverage (alpha) that `is_covered` accepts. In an 8-bit image the alpha
 /// code is round(255 a) of a = m / k^2, m of the k^2 <= 256 samples covered, so it is 0 exactly
 /// when a is: 255 / 256 rounds to 1. The same count from each image.
-fn covered<T: Copy>(pixels: &[[T; 4]], is_covered: impl Fn(T) -> bool) -> usize {
+pub(crate) fn covered<T: Copy>(pixels: &[[T; 4]], is_covered: impl Fn(T) -> bool) -> usize {
     pixels.iter().filter(|p| is_covered(p[3])).count()
 }
