@@ -582,6 +582,12 @@ pub(crate) fn render_with<I: FastImage>(
             .build()
             .map_err(|e| FastError::Threads(e.to_string()))?
             .install(|| render_inner(scene, known, opts, plan, count, &mut *img)),
+        // From a thread outside the pool, the whole frame runs on one of its workers: each
+        // parallel phase is then begun and ended inside the pool, and the calling thread is
+        // woken once a frame instead of after every phase.
+        None if rayon::current_thread_index().is_none() => {
+            rayon::scope(|_| render_inner(scene, known, opts, plan, count, &mut *img))
+        }
         None => render_inner(scene, known, opts, plan, count, img),
     }
     .map_err(|verts| out_of_range(verts.max(lights_far)))?;

@@ -957,7 +957,6 @@ fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
 unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
     use std::arch::x86_64::*;
     const L: usize = BATCH;
-    let mut f = Front::default();
     let m = &view.rot;
     macro_rules! sp {
         ($v:expr) => {
@@ -1018,9 +1017,10 @@ unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
         c[j] = [x, y, d, w];
     }
     let and = all.iter().fold(0, |a, &b| a | b);
+    let mut fate = [0u8; L];
     for l in 0..L {
         let drawn = l < n && sources[l].face != [0.0; 3] && and & (1 << l) == 0;
-        f.fate[l] = if !drawn {
+        fate[l] = if !drawn {
             0
         } else if or & (1 << l) == 0 {
             1
@@ -1030,7 +1030,7 @@ unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
     }
     let mut lanewise = [0i32; L];
     for l in 0..L {
-        lanewise[l] = -((f.fate[l] == 1) as i32);
+        lanewise[l] = -((fate[l] == 1) as i32);
     }
     // SAFETY: reads the L lanes of `lanewise`.
     let keep =
@@ -1043,6 +1043,16 @@ unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
         };
     }
     let mut big = 0u32;
+    // The results are kept as vectors and put into the `Front` at the end: a `Front` made
+    // first and then stored into cost a call to `memset` for its 872 bytes per batch (1.4-2.7%
+    // of a Phong frame's samples, `perf record`), since LLVM does not see that the stores
+    // below overwrite all of it.
+    let mut dd = [_mm256_setzero_ps(); 3];
+    let mut iw = [[_mm256_setzero_pd(); 2]; 3];
+    let mut rxs = [[_mm256_setzero_pd(); 2]; 3];
+    let mut rys = [[_mm256_setzero_pd(); 2]; 3];
+    let mut vxs = [[_mm_setzero_si128(); 2]; 3];
+    let mut vys = [[_mm_setzero_si128(); 2]; 3];
     for j in 0..3 {
         macro_rules! q {
             ($k:expr) => {
@@ -1050,8 +1060,7 @@ unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
             };
         }
         let (cx, cy, cd, cw) = (q!(0), q!(1), q!(2), q!(3));
-        // SAFETY: the stores write the BATCH lanes of the arrays they name.
-        unsafe { _mm256_storeu_ps(f.dd[j].as_mut_ptr(), cd) };
+        dd[j] = cd;
         for h in 0..2 {
             macro_rules! half {
                 ($v:expr) => {
@@ -1083,23 +1092,31 @@ unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
                 _mm256_cmp_pd::<_CMP_LT_OQ>(abs!(y), small),
             );
             big |= ((!_mm256_movemask_pd(inside) as u32) & 0xf) << (4 * h);
-            let at = 4 * h;
-            // SAFETY: as above, four lanes from `at`.
-            unsafe {
-                _mm256_storeu_pd(f.iw[j].as_mut_ptr().add(at), w);
-                _mm256_storeu_pd(f.rx[j].as_mut_ptr().add(at), rx);
-                _mm256_storeu_pd(f.ry[j].as_mut_ptr().add(at), ry);
-                _mm_storeu_si128(f.vx[j].as_mut_ptr().add(at) as *mut __m128i, round4(x));
-                _mm_storeu_si128(f.vy[j].as_mut_ptr().add(at) as *mut __m128i, round4(y));
-            }
+            iw[j][h] = w;
+            rxs[j][h] = rx;
+            rys[j][h] = ry;
+            vxs[j][h] = round4(x);
+            vys[j][h] = round4(y);
         }
     }
     for l in 0..L {
-        if big & (1 << l) != 0 && f.fate[l] == 1 {
-            f.fate[l] = 2;
+        if big & (1 << l) != 0 && fate[l] == 1 {
+            fate[l] = 2;
         }
     }
-    f
+    // SAFETY: each transmute is between two arrays of plain numbers of the same size (checked
+    // by `transmute`), the vector halves in lane order: lanes 0-3 then 4-7.
+    unsafe {
+        Front {
+            fate,
+            iw: std::mem::transmute::<[[__m256d; 2]; 3], [[f64; L]; 3]>(iw),
+            rx: std::mem::transmute::<[[__m256d; 2]; 3], [[f64; L]; 3]>(rxs),
+            ry: std::mem::transmute::<[[__m256d; 2]; 3], [[f64; L]; 3]>(rys),
+            vx: std::mem::transmute::<[[__m128i; 2]; 3], [[i32; L]; 3]>(vxs),
+            vy: std::mem::transmute::<[[__m128i; 2]; 3], [[i32; L]; 3]>(vys),
+            dd: std::mem::transmute::<[__m256; 3], [[f32; L]; 3]>(dd),
+        }
+    }
 }
 
 /// [`round_small`] of four lanes (AVX2): the same truncation, fraction and adjustment, in f64
