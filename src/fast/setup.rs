@@ -1017,24 +1017,32 @@ unsafe fn front_avx2(view: &View, sources: &[SourceTri], n: usize) -> Front {
         c[j] = [x, y, d, w];
     }
     let and = all.iter().fold(0, |a, &b| a | b);
+    // Lane bits: drawn (a triangle with a face normal, not wholly outside one plane), and among
+    // those the ones with no vertex outside any plane (set up lane-wise).
+    let mut drawn = 0u32;
+    for l in 0..n {
+        drawn |= ((sources[l].face != [0.0; 3]) as u32) << l;
+    }
+    drawn &= !and;
+    let inside = drawn & !or;
     let mut fate = [0u8; L];
     for l in 0..L {
-        let drawn = l < n && sources[l].face != [0.0; 3] && and & (1 << l) == 0;
-        fate[l] = if !drawn {
+        fate[l] = if drawn & (1 << l) == 0 {
             0
-        } else if or & (1 << l) == 0 {
+        } else if inside & (1 << l) != 0 {
             1
         } else {
             2
         };
     }
-    let mut lanewise = [0i32; L];
-    for l in 0..L {
-        lanewise[l] = -((fate[l] == 1) as i32);
-    }
-    // SAFETY: reads the L lanes of `lanewise`.
-    let keep =
-        _mm256_castsi256_ps(unsafe { _mm256_loadu_si256(lanewise.as_ptr() as *const __m256i) });
+    // The lane-wise lanes as a vector mask, made from their bits in registers: built in an
+    // array of eight i32 and loaded whole, the load waited on the eight narrow stores (the
+    // hottest line of setup in `perf report --sort srcline`: 1.6% of a Phong frame's samples).
+    let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let keep = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+        _mm256_and_si256(_mm256_set1_epi32(inside as i32), bit),
+        bit,
+    ));
     let s = _mm256_set1_pd(SUBPIXEL as f64);
     let small = _mm256_set1_pd(SMALL);
     macro_rules! abs {
