@@ -16,7 +16,8 @@ median over rounds of those per-round ratios (with their range), not a ratio of 
 medians. Both sides are medians of their frames: a descheduled frame moves a mean, not a median.
 The first line gives the UTC start and the host's CPU (`started` and `host` in the JSON): the
 sessions do not all run on the same machine, and both renderers' speed differs between CPUs
-(pyrender 112-123 ms on a Zen 5, 198-206 ms on a Zen 3, 2026-12-24).
+(pyrender 112-123 ms on a quiet Zen 5, 198-206 ms on a Zen 3, 2026-12-24; up to 202 ms on the
+Zen 5 when its host was busy).
 
 Build the binary first: `cargo build --release --example fast_frame` (the default path).
 """

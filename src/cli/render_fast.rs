@@ -41,17 +41,22 @@ pub(crate) fn run(scene: &Scene, r: Request) -> anyhow::Result<Outcome> {
         eprintln!("{plan}");
     }
     let (rendered, time_ms) = render(&prepared, &opts, r.format, scene.render.encoding)?;
-    let (width, height, covered) = match &rendered {
-        Rendered::F64(i) => (i.width, i.height, covered(&i.pixels, |a| a > 0.0)),
-        Rendered::F32(i) => (i.width, i.height, covered(&i.pixels, |a| a > 0.0)),
-        Rendered::U8(i) => (i.width, i.height, covered(&i.pixels, |a| a > 0)),
+    let enc = scene.render.encoding;
+    let (width, height, covered, written) = match &rendered {
+        Rendered::F64(i) => {
+            let c = covered(&i.pixels, |a| a > 0.0);
+            (i.width, i.height, c, image_io::write(r.output, i, enc))
+        }
+        Rendered::F32(i) => {
+            let c = covered(&i.pixels, |a| a > 0.0);
+            (i.width, i.height, c, image_io::write_f32(r.output, i, enc))
+        }
+        Rendered::U8(i) => {
+            let c = covered(&i.pixels, |a| a > 0);
+            (i.width, i.height, c, image_io::write_u8(r.output, i))
+        }
     };
-    match &rendered {
-        Rendered::F64(i) => image_io::write(r.output, i, scene.render.encoding),
-        Rendered::F32(i) => image_io::write_f32(r.output, i, scene.render.encoding),
-        Rendered::U8(i) => image_io::write_u8(r.output, i),
-    }
-    .with_context(|| format!("rendering {}", r.scene_path.display()))?;
+    written.with_context(|| format!("rendering {}", r.scene_path.display()))?;
     let spp = plan.k * plan.k;
     let visibility = match plan.visibility {
         Visibility::ZBuffer => "zbuffer",

@@ -29,7 +29,7 @@ pub const BACK: u32 = 1 << 31;
 /// (each waits on the last one's store): the two increments were `bin`'s hottest instructions
 /// in `perf annotate`. So a run of consecutive one-tile triangles in one tile is counted, and
 /// placed, in a register, and written once at its end; a triangle over several tiles ends the
-/// run and takes the plain loops. The same counts and the same items ([`bin_plain`] in the
+/// run and takes the plain loops. The same counts and the same items (`bin_plain` in the
 /// tests).
 pub fn bin(chunk: &mut Chunk, tiles_x: usize, tiles_y: usize) {
     let n = tiles_x * tiles_y;
@@ -157,8 +157,9 @@ mod tests {
     #[test]
     fn runs_in_registers_give_the_plain_bins() {
         // 3 x 2 tiles (an image of 3 TILE - 5 by 2 TILE px). Runs of one-tile triangles of
-        // every length, broken by a tile change, by a triangle over two or six tiles (one of
-        // them the run's own tile), at the first and last triangle, back faces among them.
+        // random lengths, ended by a tile change or by a triangle over two or six tiles (often
+        // including the run's own tile), back faces among them; and prefixes of 0, 1, 2 and 7
+        // triangles.
         let (w, h) = (3 * TILE as i32 - 5, 2 * TILE as i32);
         let t = TILE as i32;
         let mut seed = 0x2545_f491_4f6c_dd1du64;
