@@ -135,6 +135,11 @@ fn regions_scene() -> Scene {
         } else {
             Shading::Phong
         };
+        // Phong triangles without vertex normals (zero length; SPEC section 5): every sample
+        // takes the face normal, in the Phong loop as in the general one.
+        if t.shading == Shading::Phong && c.x < -0.4 {
+            t.n = [DVec3::ZERO; 3];
+        }
     }
     s
 }

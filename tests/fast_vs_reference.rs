@@ -600,3 +600,53 @@ fn the_generator_yields_scenes_and_compares_samples() {
         worst[0], worst[1], worst[2]
     );
 }
+
+#[test]
+fn triangles_without_vertex_normals_take_the_face_normal() {
+    // Vertex normals of zero length (SPEC section 5): Phong interpolates zero and takes the face
+    // normal at every sample, Gouraud takes it at every vertex, flat at the centroid. So the
+    // image is that of the same triangles with the face normal at each vertex, which is the
+    // reference image the fast one is held to here (the bounds of that well-conditioned scene).
+    for (seed, shading) in [
+        (3, Shading::Phong),
+        (4, Shading::Gouraud),
+        (5, Shading::Flat),
+    ] {
+        let p = Params {
+            seed,
+            shading,
+            ortho: false,
+            blinn: false,
+            clamp: true,
+            two_sided: false,
+            exponent: 10.0,
+            lights: 2,
+            triangles: 3,
+            attenuated: true,
+        };
+        let s = shading_scene(&p).expect("a scene");
+        let mut faced = s.clone();
+        let mut bare = s.clone();
+        for (f, b) in faced.triangles.iter_mut().zip(&mut bare.triangles) {
+            f.n = [f.face_normal().unwrap(); 3];
+            b.n = [DVec3::ZERO; 3];
+        }
+        let want = reference::render(&faced, &RenderOptions::default());
+        let fast_bare = fast::render(&bare, &FastOptions::default()).unwrap();
+        let n = check_bounded(&faced, &want, &fast_bare)
+            .unwrap_or_else(|e| panic!("{shading:?}, fast: {e}"));
+        assert!(n > 100, "{shading:?}: only {n} samples compared");
+        // The reference makes the same choice.
+        let ref_bare = reference::render(&bare, &RenderOptions::default());
+        check_bounded(&faced, &want, &ref_bare)
+            .unwrap_or_else(|e| panic!("{shading:?}, reference: {e}"));
+        // Not vacuous: the scene's own vertex normals (within 30 degrees of the face normal)
+        // give another image, except flat shading, which never reads them.
+        let own = fast::render(&s, &FastOptions::default()).unwrap();
+        assert_eq!(
+            check_bounded(&faced, &want, &own).is_err(),
+            shading != Shading::Flat,
+            "{shading:?}: the scene's own normals"
+        );
+    }
+}
