@@ -636,10 +636,25 @@ fn triangles_without_vertex_normals_take_the_face_normal() {
         let n = check_bounded(&faced, &want, &fast_bare)
             .unwrap_or_else(|e| panic!("{shading:?}, fast: {e}"));
         assert!(n > 100, "{shading:?}: only {n} samples compared");
-        // The reference makes the same choice.
+        // The reference makes the same choice. Its two images see the same samples through the
+        // same code and differ only in the normal (the face normal, or three copies of it
+        // interpolated and renormalised), so they agree in coverage exactly and in colour within
+        // `SHADED_SAMPLE_REL` (its interpolation and renormalisation) times (1 + n) for the
+        // specular exponent, relative to the value.
         let ref_bare = reference::render(&bare, &RenderOptions::default());
-        check_bounded(&faced, &want, &ref_bare)
-            .unwrap_or_else(|e| panic!("{shading:?}, reference: {e}"));
+        let rel = SHADED_SAMPLE_REL * (1.0 + p.exponent);
+        for (i, (r, w)) in ref_bare.pixels.iter().zip(&want.pixels).enumerate() {
+            assert_eq!(r[3], w[3], "{shading:?}: reference coverage at pixel {i}");
+            for c in 0..3 {
+                let d = (r[c] - w[c]).abs();
+                assert!(
+                    d <= rel * w[c],
+                    "{shading:?}: reference pixel {i} channel {c}: {} vs {}, difference {d:e}",
+                    r[c],
+                    w[c]
+                );
+            }
+        }
         // Not vacuous: the scene's own vertex normals (within 30 degrees of the face normal)
         // give another image, except flat shading, which never reads them.
         let own = fast::render(&s, &FastOptions::default()).unwrap();
