@@ -369,9 +369,15 @@ impl Pixels<'_> {
         }
     }
 
-    /// The index of the first pixel with a non-finite value.
-    fn first_non_finite(self) -> Option<usize> {
+    /// The index of the first pixel with a non-finite value, or for an EXR (which holds f32)
+    /// with an f64 value that is not finite as the f32 nearest it: beyond f32's range (3.4e38)
+    /// it would go into the file as an infinity, which no reader of ours accepts.
+    fn first_non_finite(self, format: Format) -> Option<usize> {
         match self {
+            Pixels::F64(i) if format == Format::Exr => i
+                .pixels
+                .iter()
+                .position(|p| p.iter().any(|&v| !(v as f32).is_finite())),
             Pixels::F64(i) => i
                 .pixels
                 .iter()
@@ -397,15 +403,24 @@ fn write_pixels(path: &Path, px: Pixels, encoding: Encoding) -> Result<(), Image
         });
     }
     let (width, height) = px.size();
-    if let Some(i) = px.first_non_finite() {
+    if let Some(i) = px.first_non_finite(format) {
         let w = width as usize;
+        let (x, y) = (i % w, i / w);
+        let finite = match px {
+            Pixels::F64(img) => img.pixels[i].iter().all(|v| v.is_finite()),
+            _ => false,
+        };
+        let message = if finite {
+            format!(
+                "refusing to write a value beyond f32's range (3.4e38) at pixel ({x}, {y}): an \
+                 EXR holds f32; write a PNG, or scale the scene's intensities down"
+            )
+        } else {
+            format!("refusing to write a non-finite value at pixel ({x}, {y})")
+        };
         return Err(ImageError::Write {
             path: path.into(),
-            message: format!(
-                "refusing to write a non-finite value at pixel ({}, {})",
-                i % w,
-                i / w
-            ),
+            message,
         });
     }
     let dir = match path.parent() {
@@ -560,6 +575,30 @@ mod tests {
         f.pixels[4][1] = 0.25;
         write_f32(&exr, &f, Encoding::Linear).unwrap();
         assert_eq!(read(&exr, Encoding::Linear).unwrap(), f.to_image());
+    }
+
+    /// An f64 value beyond f32's range is finite but has no EXR form (the file holds f32, and
+    /// the value would go in as an infinity that `read` then refuses): writing it as an EXR is
+    /// an error with no file, as a PNG it is a code like any large value. The largest f32 itself
+    /// is written and read back.
+    #[test]
+    fn f64_values_beyond_f32_range_are_not_written_as_exr() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut img = Image::new(3, 2, [0.5, 0.5, 0.5, 1.0]);
+        img.pixels[5][2] = 1e300;
+        let exr = dir.path().join("big.exr");
+        let e = write(&exr, &img, Encoding::Linear).unwrap_err().to_string();
+        assert!(
+            e.contains("big.exr") && e.contains("pixel (2, 1)") && e.contains("f32's range"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        let png = dir.path().join("big.png");
+        write(&png, &img, Encoding::Linear).unwrap();
+        assert_eq!(read(&png, Encoding::Linear).unwrap().pixels[5][2], 1.0);
+        img.pixels[5][2] = f32::MAX as f64;
+        write(&exr, &img, Encoding::Linear).unwrap();
+        assert_eq!(read(&exr, Encoding::Linear).unwrap(), img);
     }
 
     #[test]
