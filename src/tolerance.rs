@@ -232,12 +232,27 @@ pub fn fast_gouraud_abs(eval_abs: f64, bary_abs: f64, colour_range: f64) -> f64 
 }
 
 /// Fast-vs-reference bound for a Phong sample: one evaluation's error plus the effect of the
-/// barycentric error on the interpolated normal and position. Interpolated normals of a
+/// barycentric error on the interpolated normal and on the position. Interpolated normals of a
 /// triangle whose unit vertex normals differ by at most 2 move by 2 (2 bary_abs) and, after
-/// renormalising a vector of length >= `n_min`, their direction by 4 bary_abs / n_min; the
-/// position moves by 2 bary_abs of the triangle's size, a direction error of at most
-/// 2 bary_abs kappa in L and V. A dot product inherits the sum, the specular base twice, and
-/// x^n multiplies by n: (kd_ii + 2 (1 + n) ks_ii) (4 / n_min + 2 kappa) 2 bary_abs.
+/// renormalising a vector of length >= `n_min`, their direction by 4 bary_abs / n_min.
+///
+/// The position, in orthographic views, is interpolated: it moves by 2 bary_abs of the
+/// triangle's size, a direction error of at most 2 bary_abs kappa in L and V. In perspective it
+/// is rebuilt from the sample's ray as p = w d with w = 1 / Q (`fast::raster`'s `Rays`), Q the
+/// triangle's screen-linear 1 / w. An error dQ scales p along its own ray, so V keeps its
+/// direction and L turns by at most |p| (dQ / Q) / |L - p| <= kappa dQ / Q. With
+/// Q = sum lambda_i Q_i and affine barycentric errors that sum to zero, each at most bary_abs
+/// (which covers the rounding of evaluating Q too), dQ <= 2 bary_abs max_i Q_i, so
+/// dQ / Q <= 2 bary_abs `depth_ratio`, where depth_ratio = max w_i / min w_i over the triangle's
+/// vertices (>= 1; pass 1 in orthographic views). The ray (an f64 base rounded once, an f32 lane
+/// offset, one add, the product with w) carries 4u of |p| into L (times kappa) and into V (4u):
+/// together at most (2 bary_abs depth_ratio + 8u) kappa, since kappa >= 1. The larger of the two
+/// position terms is taken, so the bound holds for either form.
+///
+/// A dot product inherits the normal's and the position's terms, the specular base twice, and
+/// x^n multiplies by n; doubled as the form before the rebuilt position was:
+/// (kd_ii + 2 (1 + n) ks_ii) (4 bary_abs / n_min + position term) 2.
+#[allow(clippy::too_many_arguments)]
 pub fn fast_phong_abs(
     eval_abs: f64,
     bary_abs: f64,
@@ -246,8 +261,12 @@ pub fn fast_phong_abs(
     n: f64,
     n_min: f64,
     kappa: f64,
+    depth_ratio: f64,
 ) -> f64 {
-    eval_abs + (kd_ii + 2.0 * (1.0 + n) * ks_ii) * (4.0 / n_min + 2.0 * kappa) * 2.0 * bary_abs
+    let normal = 4.0 * bary_abs / n_min;
+    let interpolated = 2.0 * bary_abs * kappa;
+    let rebuilt = (2.0 * bary_abs * depth_ratio + 8.0 * U32) * kappa;
+    eval_abs + (kd_ii + 2.0 * (1.0 + n) * ks_ii) * (normal + interpolated.max(rebuilt)) * 2.0
 }
 
 /// A clamp is skipped only when every channel's largest possible value is at most 1 minus this:

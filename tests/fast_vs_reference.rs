@@ -296,6 +296,8 @@ fn kappa(s: &Scene) -> f64 {
 struct Bounds {
     kappa: f64,
     bary: f64,
+    /// Largest view-depth ratio of a triangle's vertices (`fast_phong_abs`).
+    depth_ratio: f64,
 }
 
 impl Bounds {
@@ -303,7 +305,9 @@ impl Bounds {
         let cam = ExactCam::new(&s.camera);
         let mut mag: f64 = 0.0;
         let mut h_min = f64::INFINITY;
+        let mut depth_ratio: f64 = 1.0;
         for t in &s.triangles {
+            depth_ratio = depth_ratio.max(cam.depth_ratio(&t.p));
             let poly = cam.raster_polygon(&t.p);
             let area2 = (poly[1] - poly[0]).perp_dot(poly[2] - poly[0]).abs();
             for i in 0..3 {
@@ -314,6 +318,7 @@ impl Bounds {
         Bounds {
             kappa: kappa(s),
             bary: fast_bary_abs(mag, h_min),
+            depth_ratio,
         }
     }
 
@@ -333,7 +338,16 @@ impl Bounds {
                 fast_gouraud_abs(eval, self.bary, range)
             }
             // Vertex normals within 30 degrees of the face normal: |interpolated| >= cos 30.
-            Shading::Phong => fast_phong_abs(eval, self.bary, kd, ks, m.n, 0.866, self.kappa),
+            Shading::Phong => fast_phong_abs(
+                eval,
+                self.bary,
+                kd,
+                ks,
+                m.n,
+                0.866,
+                self.kappa,
+                self.depth_ratio,
+            ),
         }
     }
 }

@@ -364,10 +364,14 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
                 let kind = prepare_all(f, [x0, y0], s, buf);
                 match if f.mixed_tiles { TileKind::Mixed } else { kind } {
                     TileKind::Phong(mat) => {
-                        shading::<S, R, A, PHONG_ONE, AVX>(f, [tw, th], mat, buf)
+                        shading::<S, R, A, PHONG_ONE, AVX>(f, [tw, th], mat, [x0, y0], s, buf)
                     }
-                    TileKind::Gouraud => shading::<S, R, A, GOURAUD_ONLY, AVX>(f, [tw, th], 0, buf),
-                    TileKind::Mixed => shading::<S, R, A, MIXED, AVX>(f, [tw, th], 0, buf),
+                    TileKind::Gouraud => {
+                        shading::<S, R, A, GOURAUD_ONLY, AVX>(f, [tw, th], 0, [x0, y0], s, buf)
+                    }
+                    TileKind::Mixed => {
+                        shading::<S, R, A, MIXED, AVX>(f, [tw, th], 0, [x0, y0], s, buf)
+                    }
                 }
             }
             if passes > 1 {
@@ -1417,6 +1421,77 @@ fn load_run(v: &[u32], base: usize) -> U8 {
     U8([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
 }
 
+/// The camera-relative position of a Phong sample in perspective, rebuilt from the sample's ray
+/// and its view depth w = 1 / Q (Q: the winning triangle's own plane, evaluated for its
+/// barycentrics in the merge anyway) instead of interpolated: `p = w d`, where `d` is the
+/// sample's ray scaled to unit view depth, `-back + ((2 X / wv - 1) / sx) right +
+/// ((1 - 2 Y / hv) / sy) up` at virtual raster (X, Y), the inverse of setup's projection
+/// (`View`). In exact arithmetic it is the same point as the perspective-correct interpolation
+/// of the vertices' positions (SPEC section 5), for a merge one select of w in place of three
+/// two-term interpolations and three selects (1.03-1.05x a Phong frame: `benches/README.md`, "2026-12-24/25, eighth session").
+/// The error bound changes form (`tolerance::fast_phong_abs`): an error in Q scales p along its
+/// own ray, so V = -p / |p| keeps its direction, and L moves by |p| dQ / Q.
+///
+/// w is clamped to [near, far]: the view depths a clipped triangle's vertices have (up to the
+/// clipper's rounding), so a sample that snapping covers just outside its triangle, where the
+/// extrapolated Q can be near zero or negative, still gets a point between the clip planes on its
+/// ray, never an infinity (the interpolation clamps the barycentrics for the same reason).
+/// Orthographic views interpolate (w is 1 there, and the position is not along one ray).
+#[derive(Clone, Copy)]
+struct Rays {
+    /// `d` at tile-local pixel (0, 0) of the pass (f64), and its steps per pixel in x and y.
+    d0: [f64; 3],
+    dx: [f64; 3],
+    dy: [f64; 3],
+    /// `d`'s offsets over a run's lanes ([`run_offsets`] of the steps).
+    lane: [F8; 3],
+    near: f32,
+    far: f32,
+}
+
+impl Rays {
+    /// For the tile at pixel `org`, sample pass `s`; None in orthographic views.
+    fn new(v: &View, org: [usize; 2], s: [usize; 2]) -> Option<Rays> {
+        if !v.perspective {
+            return None;
+        }
+        let kf = v.k as f64;
+        let [r, u, b] = v.rot.map(|row| row.map(f64::from));
+        let (sx, sy) = (v.sx as f64, v.sy as f64);
+        // Virtual raster X = (org + x) k + s + 0.5 at tile-local pixel x; likewise Y.
+        let nx = (org[0] as f64 * kf + s[0] as f64 + 0.5) * 2.0 / v.wv - 1.0;
+        let ny = 1.0 - (org[1] as f64 * kf + s[1] as f64 + 0.5) * 2.0 / v.hv;
+        let (gx, gy) = (2.0 * kf / (v.wv * sx), -2.0 * kf / (v.hv * sy));
+        let d0 = std::array::from_fn(|c| -b[c] + nx / sx * r[c] + ny / sy * u[c]);
+        let dx = r.map(|rc| gx * rc);
+        let dy = u.map(|uc| gy * uc);
+        let lane = std::array::from_fn(|c| run_offsets(dx[c], dy[c]));
+        Some(Rays {
+            d0,
+            dx,
+            dy,
+            lane,
+            near: v.near,
+            far: v.far,
+        })
+    }
+
+    /// The positions of the run whose first pixel is tile-local (bx, y), at view depths `w`.
+    #[inline(always)]
+    fn at(&self, bx: usize, y: usize, w: F8) -> V8 {
+        let w = w.max(F8::splat(self.near)).min(F8::splat(self.far));
+        let c = |c: usize| {
+            let base = self.d0[c] + self.dx[c] * bx as f64 + self.dy[c] * y as f64;
+            (F8::splat(base as f32) + self.lane[c]) * w
+        };
+        V8 {
+            x: c(0),
+            y: c(1),
+            z: c(2),
+        }
+    }
+}
+
 /// Shading phase: every run of 4 x 2 pixels ([`RUN_W`], [`RUN_H`]), once. Each run's
 /// attributes are merged on their own (a run meets fewer triangles than a wider one), but its
 /// Phong lanes then wait for the next run with Phong lanes of the same material, and the two are
@@ -1443,8 +1518,11 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bo
     f: &Frame,
     size: [usize; 2],
     tile_mat: u32,
+    org: [usize; 2],
+    pass: [usize; 2],
     buf: &mut TileBuf,
 ) {
+    let rays = Rays::new(&f.view, org, pass);
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
     let mut non_finite = M8::NONE;
     // A run whose Phong lanes wait to be shaded with the next run's.
@@ -1467,6 +1545,8 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bo
             }
             let mut colour = [F8::ZERO; 3];
             let mut p = V8::splat([0.0; 3]);
+            // With `rays`: the Phong lanes' view depths, from which `p` is built ([`Rays`]).
+            let mut w = F8::ZERO;
             let mut n = V8::splat([0.0; 3]);
             let mut face = V8::splat([0.0; 3]);
             let mut phong = M8::NONE;
@@ -1525,6 +1605,9 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bo
                 }
                 // Phong: lanes of one material are shaded together.
                 if K == MIXED && phong.any() && pr.material != phong_mat {
+                    if let Some(r) = &rays {
+                        p = r.at(bx, y, w);
+                    }
                     colour = shade_run::<S, R, A>(f.shader, phong_mat, [p, n, face], phong, colour);
                     phong = M8::NONE;
                 }
@@ -1533,12 +1616,19 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bo
                 } else {
                     pr.material
                 };
-                p = V8::select(m, lerp(pa), p);
+                if rays.is_some() {
+                    w = F8::select(m, inv_q, w);
+                } else {
+                    p = V8::select(m, lerp(pa), p);
+                }
                 n = V8::select(m, lerp(na), n);
                 face = V8::select(m, V8::splat(pr.face), face);
                 phong = phong | m;
             }
             if phong.any() {
+                if let Some(r) = &rays {
+                    p = r.at(bx, y, w);
+                }
                 if pend_phong.any() && pend_mat == phong_mat {
                     // Both runs' Phong lanes in one 16-lane call.
                     let mat = &f.shader.materials[phong_mat as usize];
@@ -1857,6 +1947,66 @@ fn opaque<T>(p: *mut T) -> *mut T {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Rays::at` is setup's projection inverted: each lane's position lies at view depth w
+    /// and projects (in f64, SPEC section 2) to its sample, for several tiles, runs and sample
+    /// passes; a depth outside [near, far] (what snapping can extrapolate just outside a
+    /// triangle: zero, negative, infinite) gives the position at the nearer bound, finite.
+    #[test]
+    fn rays_invert_the_projection_and_keep_depths_between_the_clip_planes() {
+        use crate::scene::{Camera, Projection};
+        use glam::DVec3;
+        let cam = Camera {
+            eye: DVec3::new(1.5, -2.0, 7.0),
+            target: DVec3::new(-0.5, 0.3, 0.2),
+            up: DVec3::new(0.1, 1.0, 0.0),
+            projection: Projection::Perspective { fov_y_deg: 50.0 },
+            width: 200,
+            height: 130,
+            near: 0.25,
+            far: 40.0,
+        };
+        for k in [1u32, 2] {
+            let v = View::new(&cam, k);
+            let [r, u, b] = v.rot.map(|row| DVec3::from(row.map(f64::from)));
+            for (org, pass, bx, y) in [([0, 0], [0, 0], 0, 0), ([128, 64], [1, 1], 60, 62)] {
+                let pass = if k == 1 { [0, 0] } else { pass };
+                let rays = Rays::new(&v, org, pass).unwrap();
+                for w in [0.25f32, 1.0, 13.7, 40.0] {
+                    let p = rays.at(bx, y, F8::splat(w));
+                    for l in 0..LANES {
+                        let q = DVec3::new(p.x.0[l] as f64, p.y.0[l] as f64, p.z.0[l] as f64);
+                        let depth = -q.dot(b);
+                        let px = (q.dot(r) * v.sx as f64 / depth + 1.0) * 0.5 * v.wv;
+                        let py = (1.0 - q.dot(u) * v.sy as f64 / depth) * 0.5 * v.hv;
+                        let want_x =
+                            ((org[0] + bx + l % RUN_W) * k as usize + pass[0]) as f64 + 0.5;
+                        let want_y = ((org[1] + y + l / RUN_W) * k as usize + pass[1]) as f64 + 0.5;
+                        // f32 rounding of a position (a few u of |q|) moves it by a few u of
+                        // the raster magnitude (< 1000 virtual px here): far below 1e-3 px.
+                        assert!((depth - w as f64).abs() <= 1e-5 * w as f64, "{depth} {w}");
+                        assert!(
+                            (px - want_x).abs() < 1e-3,
+                            "k {k} lane {l}: x {px} {want_x}"
+                        );
+                        assert!(
+                            (py - want_y).abs() < 1e-3,
+                            "k {k} lane {l}: y {py} {want_y}"
+                        );
+                    }
+                }
+                let at = |w: f32| rays.at(bx, y, F8::splat(w));
+                let same = |a: V8, b: V8| a.x.0 == b.x.0 && a.y.0 == b.y.0 && a.z.0 == b.z.0;
+                for w in [0.0, -1.0, 1e-30, 0.1] {
+                    assert!(same(at(w), at(0.25)), "w {w}");
+                }
+                for w in [f32::INFINITY, 1e30, 41.0] {
+                    assert!(same(at(w), at(40.0)), "w {w}");
+                }
+                assert!(at(f32::INFINITY).x.0.iter().all(|c| c.is_finite()));
+            }
+        }
+    }
 
     /// The triangles in the order of the walk `first_lanes` replaced in the general loop: the
     /// lowest lane still to shade, then all lanes of its id.

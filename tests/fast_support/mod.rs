@@ -188,6 +188,21 @@ impl ExactCam {
 
     /// The triangle clipped to near <= depth <= far, projected: a convex raster polygon.
     pub fn raster_polygon(&self, p: &[DVec3; 3]) -> Vec<DVec2> {
+        self.clipped(p).iter().map(|&v| self.raster(v)).collect()
+    }
+
+    /// The largest view depth of the clipped triangle over its smallest (the `depth_ratio` of
+    /// `tolerance::fast_phong_abs`); 1 in orthographic views, where w is 1.
+    pub fn depth_ratio(&self, p: &[DVec3; 3]) -> f64 {
+        if !self.persp {
+            return 1.0;
+        }
+        let d: Vec<f64> = self.clipped(p).iter().map(|v| -v.z).collect();
+        d.iter().fold(0.0f64, |a, &b| a.max(b)) / d.iter().fold(f64::INFINITY, |a, &b| a.min(b))
+    }
+
+    /// The triangle clipped to near <= depth <= far, in view space.
+    fn clipped(&self, p: &[DVec3; 3]) -> Vec<DVec3> {
         let mut poly: Vec<DVec3> = p.iter().map(|&q| self.view(q)).collect();
         for (plane, sign) in [(self.near, 1.0), (self.far, -1.0)] {
             let dist = |v: &DVec3| sign * (-v.z - plane);
@@ -204,7 +219,7 @@ impl ExactCam {
             }
             poly = out;
         }
-        poly.iter().map(|&v| self.raster(v)).collect()
+        poly
     }
 
     /// Raster magnitude of a point: distance from the image centre plus the half diagonal.
