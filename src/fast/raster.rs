@@ -225,7 +225,8 @@ struct Prepared {
     pa: [f64; 4],
     pb: [f64; 4],
     lane: [F8; 3],
-    /// (A0, A1 - A0, A2 - A0) of colour, position and normal at the raster vertices.
+    /// (A0, A1 - A0, A2 - A0) of colour, position and normal at the raster vertices; the
+    /// position only in orthographic views (zero in perspective, where [`Rays`] gives it).
     attrs: [[[f32; 3]; 3]; 3],
     face: [f32; 3],
     material: u32,
@@ -1376,6 +1377,8 @@ fn prepare(f: &Frame, t: &RasterTri, org: [usize; 2], s: [usize; 2]) -> Prepared
     };
     let z = [[0.0; 3]; 3];
     let attrs = match src.shading {
+        // In perspective the shading phase rebuilds positions from the pixels' rays ([`Rays`]).
+        Shading::Phong if f.view.perspective => [z, z, tri(&src.n)],
         Shading::Phong => [z, tri(&src.p), tri(&src.n)],
         Shading::Gouraud => [tri(&src.colour), z, z],
         Shading::Flat => [[src.colour[0], [0.0; 3], [0.0; 3]], z, z],
@@ -1428,7 +1431,9 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// ((1 - 2 Y / hv) / sy) up` at virtual raster (X, Y), the inverse of setup's projection
 /// (`View`). In exact arithmetic it is the same point as the perspective-correct interpolation
 /// of the vertices' positions (SPEC section 5), for a merge one select of w in place of three
-/// two-term interpolations and three selects (1.03-1.05x a Phong frame: `benches/README.md`, "2026-12-24/25, eighth session").
+/// two-term interpolations and three selects, and `prepare` no longer interpolates the
+/// positions to the raster vertices (1.03-1.05x a Phong frame: `benches/README.md`, "2026-12-24/25,
+/// eighth session").
 /// The error bound changes form (`tolerance::fast_phong_abs`): an error in Q scales p along its
 /// own ray, so V = -p / |p| keeps its direction, and L moves by |p| dQ / Q.
 ///
@@ -1522,7 +1527,12 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bo
     pass: [usize; 2],
     buf: &mut TileBuf,
 ) {
-    let rays = Rays::new(&f.view, org, pass);
+    // Gouraud tiles never reach the Phong code.
+    let rays = if K == GOURAUD_ONLY {
+        None
+    } else {
+        Rays::new(&f.view, org, pass)
+    };
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
     let mut non_finite = M8::NONE;
     // A run whose Phong lanes wait to be shaded with the next run's.
@@ -1954,6 +1964,14 @@ mod tests {
     /// triangle: zero, negative, infinite) gives the position at the nearer bound, finite.
     #[test]
     fn rays_invert_the_projection_and_keep_depths_between_the_clip_planes() {
+        // A lane's position carries four f32 roundings of |q| (the ray's base narrowed from f64,
+        // its lane offset, their sum, the product with w): 4u = 2.4e-7 relative. Its view depth
+        // -q.b (in f64) is then off by 4u |q| <= 4u |d| w, |d| <= 1.4 for this 50-degree view:
+        // 3.4e-7 of w, bounded by 1e-5 with a 30x margin. Its raster position, |q| times the
+        // raster scale of the view (virtual px per unit of x/w, wv sx / 2 <= 280 at k = 2), moves
+        // by 2 (4u |d|) 280 = 2e-4 virtual px (numerator and depth both off), bounded by 1e-3.
+        const DEPTH_REL: f64 = 1e-5;
+        const RASTER_PX: f64 = 1e-3;
         use crate::scene::{Camera, Projection};
         use glam::DVec3;
         let cam = Camera {
@@ -1982,15 +2000,14 @@ mod tests {
                         let want_x =
                             ((org[0] + bx + l % RUN_W) * k as usize + pass[0]) as f64 + 0.5;
                         let want_y = ((org[1] + y + l / RUN_W) * k as usize + pass[1]) as f64 + 0.5;
-                        // f32 rounding of a position (a few u of |q|) moves it by a few u of
-                        // the raster magnitude (< 1000 virtual px here): far below 1e-3 px.
-                        assert!((depth - w as f64).abs() <= 1e-5 * w as f64, "{depth} {w}");
+                        let dw = (depth - w as f64).abs();
+                        assert!(dw <= DEPTH_REL * w as f64, "{depth} {w}");
                         assert!(
-                            (px - want_x).abs() < 1e-3,
+                            (px - want_x).abs() < RASTER_PX,
                             "k {k} lane {l}: x {px} {want_x}"
                         );
                         assert!(
-                            (py - want_y).abs() < 1e-3,
+                            (py - want_y).abs() < RASTER_PX,
                             "k {k} lane {l}: y {py} {want_y}"
                         );
                     }
