@@ -212,16 +212,39 @@ pub fn fast_eval_abs(kd_ii: f64, ks_ii: f64, n: f64, kappa: f64) -> f64 {
 }
 
 /// Absolute error of the fast path's perspective-correct barycentrics at a sample, for a
-/// triangle whose smallest raster altitude is `h_min_px` and whose vertices have raster
-/// magnitude at most `mag_px`.
+/// triangle whose smallest raster altitude is `h_min_px`, whose vertices have raster magnitude at
+/// most `mag_px`, and whose vertices' view depths w_i have `depth_ratio` = max w_i / min w_i (1 in
+/// orthographic views, and for a triangle at one depth).
 ///
 /// Derivation: the interpolation planes are exact functions of the f32 vertex raster positions,
-/// which are off by at most FAST_VERTEX_RASTER_REL mag_px (see there); a barycentric's gradient
-/// is 1 / altitude, so moving a vertex by delta changes it by at most delta / h_min. Evaluating
-/// the planes (f64 base narrowed once, one f32 add) and U / Q (one division, one multiply)
-/// rounds 4 more times: 8u with margin.
-pub fn fast_bary_abs(mag_px: f64, h_min_px: f64) -> f64 {
-    FAST_VERTEX_RASTER_REL * mag_px / h_min_px + 8.0 * U32
+/// which are off by at most FAST_VERTEX_RASTER_REL mag_px (see there); an affine (screen-linear)
+/// barycentric's gradient is 1 / altitude, so moving a vertex by delta changes it by at most
+/// e = delta / h_min, and the three changes eps_i sum to zero (the perturbed triangle's affine
+/// barycentrics b_i still sum to 1). The perspective-correct barycentric is
+/// lambda_i = b_i Q_i / Q with Q_i = 1 / w_i and Q = sum_j b_j Q_j; with S = sum_j eps_j Q_j,
+/// exactly, d lambda_i = (eps_i Q_i Q - b_i Q_i S) / (Q (Q + S)). Put eps_i = -(eps_j + eps_k)
+/// (j, k the other two): the numerator over Q is -sum_{m = j, k} eps_m ((1 - lambda_i) Q_i +
+/// lambda_i Q_m), linear in (eps_j, eps_k) over the hexagon |eps_j|, |eps_k|, |eps_j + eps_k| <= e,
+/// so largest at a corner: (e, 0) gives e ((1 - lambda_i) Q_i + lambda_i Q_j) <= e Q_max, and
+/// (e, -e) gives e lambda_i |Q_j - Q_k| <= e Q_max. And |S| <= 2 e Q_max (S = sum eps_j (Q_j - Q_min),
+/// one term zero). With Q >= Q_min and r = Q_max / Q_min = `depth_ratio`:
+/// |d lambda_i| <= e r / (1 - 2 e r), e itself (to first order) in the affine case r = 1. A
+/// covered sample has b_i >= 0 up to the snapping slack, which the bound's margin absorbs. The
+/// test `perspective_barycentric_error_is_within_its_bound` checks it on random triangles, and
+/// that e alone is not a bound once r > 1. Evaluating the planes (f64 base narrowed once, one f32
+/// add) and U / Q (one division, one multiply) rounds 4 more times: 8u with margin.
+pub fn fast_bary_abs(mag_px: f64, h_min_px: f64, depth_ratio: f64) -> f64 {
+    perspective_bary_abs(FAST_VERTEX_RASTER_REL * mag_px / h_min_px, depth_ratio) + 8.0 * U32
+}
+
+/// An affine barycentric error `e` after the perspective division, for a depth ratio
+/// r >= 1: e r / (1 - 2 e r) ([`fast_bary_abs`]); infinite (no bound) once 2 e r >= 1.
+fn perspective_bary_abs(e: f64, depth_ratio: f64) -> f64 {
+    let er = e * depth_ratio.max(1.0);
+    if 2.0 * er >= 1.0 {
+        return f64::INFINITY;
+    }
+    er / (1.0 - 2.0 * er)
 }
 
 /// Fast-vs-reference bound for a Gouraud sample: the vertex evaluations' error plus the
@@ -241,8 +264,9 @@ pub fn fast_gouraud_abs(eval_abs: f64, bary_abs: f64, colour_range: f64) -> f64 
 /// is rebuilt from the sample's ray as p = w d with w = 1 / Q (`fast::raster`'s `Rays`), Q the
 /// triangle's screen-linear 1 / w. An error dQ scales p along its own ray, so V keeps its
 /// direction and L turns by at most |p| (dQ / Q) / |L - p| <= kappa dQ / Q. With
-/// Q = sum lambda_i Q_i and affine barycentric errors that sum to zero, each at most bary_abs
-/// (which covers the rounding of evaluating Q too), dQ <= 2 bary_abs max_i Q_i, so
+/// Q = sum b_i Q_i (b_i the affine barycentrics) and affine errors that sum to zero, each at
+/// most e <= bary_abs ([`fast_bary_abs`]'s e, before its perspective factor; bary_abs also covers
+/// the rounding of evaluating Q), dQ <= 2 bary_abs max_i Q_i, so
 /// dQ / Q <= 2 bary_abs `depth_ratio`, where depth_ratio = max w_i / min w_i over the triangle's
 /// vertices (>= 1; pass 1 in orthographic views). The ray (an f64 base rounded once, an f32 lane
 /// offset, one add, the product with w) carries 4u of |p| into L (times kappa) and into V (4u):
@@ -592,3 +616,88 @@ pub const PYRENDER_INTERIOR: f64 = DIFF_FAIL_LINEAR_PNG;
 /// 8-bit code with 1 px of edge tolerance. The tested per-mode bounds (`fast_*_abs`) are far
 /// tighter on interior samples; this gate asks that no difference be visible in an 8-bit image.
 pub const FAST_REPORT_GATE: f64 = DIFF_FAIL_LINEAR_PNG;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`fast_bary_abs`]'s perspective term: random triangles (view depths with ratio up to 8),
+    /// random covered samples and random affine barycentric errors that sum to zero, each at most
+    /// e; the perspective-correct barycentrics move by at most e r / (1 - 2 e r). And the factor
+    /// is needed: the largest movement found exceeds the affine bound e once r > 1, and comes
+    /// within 1% of the bound (so a bound 1% smaller fails).
+    #[test]
+    fn perspective_barycentric_error_is_within_its_bound() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Large enough that the second-order term 1 / (1 - 2 e r) matters (1.6%) at r = 8.
+        let e = 1e-3;
+        let (mut worst_over_e, mut worst_over_bound): (f64, f64) = (0.0, 0.0);
+        for round in 0..40_000 {
+            let w = [0, 1, 2].map(|_| 1.0 + 7.0 * unit());
+            let (lo, hi) = (
+                w.iter().copied().fold(f64::MAX, f64::min),
+                w.iter().copied().fold(0.0, f64::max),
+            );
+            let r = hi / lo;
+            let q = w.map(|wi| 1.0 / wi);
+            // Three samples in eight at a vertex or on an edge, where the extremes are.
+            let (mut u, mut v) = (unit(), unit());
+            match round % 8 {
+                0 => (u, v) = (0.0, 0.0),
+                1 => (u, v) = (1.0, 0.0),
+                2 => v = 0.0,
+                _ => {}
+            }
+            let (u, v) = if u + v > 1.0 {
+                (1.0 - u, 1.0 - v)
+            } else {
+                (u, v)
+            };
+            let b = [1.0 - u - v, u, v];
+            // Errors at most e that sum to zero: a random point of the hexagon, or one of its
+            // corners (a permutation of (e, -e, 0)), where the extremes are.
+            let mut eps = if round % 2 == 0 {
+                [e, -e, 0.0]
+            } else {
+                let (s0, s1) = (2.0 * unit() - 1.0, 2.0 * unit() - 1.0);
+                let scale = e / s0.abs().max(s1.abs()).max((s0 + s1).abs());
+                [s0 * scale, s1 * scale, -(s0 + s1) * scale]
+            };
+            eps.rotate_left((unit() * 3.0) as usize % 3);
+            if unit() < 0.5 {
+                eps = eps.map(|v| -v);
+            }
+            let lambda = |b: [f64; 3]| {
+                let qs: f64 = (0..3).map(|j| b[j] * q[j]).sum();
+                [0, 1, 2].map(|i| b[i] * q[i] / qs)
+            };
+            let before = lambda(b);
+            let after = lambda([0, 1, 2].map(|i| b[i] + eps[i]));
+            let bound = perspective_bary_abs(e, r);
+            for i in 0..3 {
+                let d = (after[i] - before[i]).abs();
+                // The f64 evaluation of the two lambdas: a few ulps of 1.
+                assert!(
+                    d <= bound + 1e-15,
+                    "w {w:?} b {b:?} eps {eps:?}: lambda_{i} moved {d:e}, bound {bound:e}"
+                );
+                worst_over_e = worst_over_e.max(d / e);
+                worst_over_bound = worst_over_bound.max(d / bound);
+            }
+        }
+        assert!(
+            worst_over_e > 1.5,
+            "the affine bound e was never exceeded ({worst_over_e})"
+        );
+        assert!(
+            worst_over_bound > 0.99,
+            "the bound is loose: at most {worst_over_bound} of it"
+        );
+    }
+}

@@ -317,7 +317,7 @@ impl Bounds {
         }
         Bounds {
             kappa: kappa(s),
-            bary: fast_bary_abs(mag, h_min),
+            bary: fast_bary_abs(mag, h_min, depth_ratio),
             depth_ratio,
         }
     }
