@@ -228,9 +228,10 @@ pub fn fast_eval_abs(kd_ii: f64, ks_ii: f64, n: f64, kappa: f64) -> f64 {
 /// so largest at a corner: (e, 0) gives e ((1 - lambda_i) Q_i + lambda_i Q_j) <= e Q_max, and
 /// (e, -e) gives e lambda_i |Q_j - Q_k| <= e Q_max. And |S| <= 2 e Q_max (S = sum eps_j (Q_j - Q_min),
 /// one term zero). With Q >= Q_min and r = Q_max / Q_min = `depth_ratio`:
-/// |d lambda_i| <= e r / (1 - 2 e r), e itself (to first order) in the affine case r = 1. A
-/// covered sample has b_i >= 0 up to the snapping slack, which the bound's margin absorbs. The
-/// test `perspective_barycentric_error_is_within_its_bound` checks it on random triangles, and
+/// |d lambda_i| <= e r / (1 - 2 e r), e itself (to first order) in the affine case r = 1. The
+/// corners' bounds use 0 <= lambda_i <= 1: true of the samples this bound is for, covered and
+/// farther than the snapping slack from every edge (`tests/fast_vs_reference.rs` skips the
+/// others), where every b_i > 0. The test `perspective_barycentric_error_is_within_its_bound` checks it on random triangles, and
 /// that e alone is not a bound once r > 1. Evaluating the planes (f64 base narrowed once, one f32
 /// add) and U / Q (one division, one multiply) rounds 4 more times: 8u with margin.
 pub fn fast_bary_abs(mag_px: f64, h_min_px: f64, depth_ratio: f64) -> f64 {

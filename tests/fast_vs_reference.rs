@@ -296,7 +296,8 @@ fn kappa(s: &Scene) -> f64 {
 struct Bounds {
     kappa: f64,
     bary: f64,
-    /// Largest view-depth ratio of a triangle's vertices (`fast_phong_abs`).
+    /// Largest view-depth ratio of a triangle's vertices over the scene's triangles
+    /// (`fast_bary_abs`, `fast_phong_abs`).
     depth_ratio: f64,
 }
 

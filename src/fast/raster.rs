@@ -363,15 +363,28 @@ pub fn tile_row<const S: u8, const R: bool, const A: bool, const AVX: bool>(
             }
             if !f.count {
                 let kind = prepare_all(f, [x0, y0], s, buf);
-                match if f.mixed_tiles { TileKind::Mixed } else { kind } {
+                let kind = if f.mixed_tiles {
+                    TileKind::Mixed {
+                        phong: kind.has_phong(),
+                    }
+                } else {
+                    kind
+                };
+                // Only a tile with Phong triangles reads the rays (not flat or Gouraud ones).
+                let rays = if kind.has_phong() {
+                    Rays::new(&f.view, [x0, y0], s)
+                } else {
+                    None
+                };
+                match kind {
                     TileKind::Phong(mat) => {
-                        shading::<S, R, A, PHONG_ONE, AVX>(f, [tw, th], mat, [x0, y0], s, buf)
+                        shading::<S, R, A, PHONG_ONE, AVX>(f, [tw, th], mat, rays, buf)
                     }
                     TileKind::Gouraud => {
-                        shading::<S, R, A, GOURAUD_ONLY, AVX>(f, [tw, th], 0, [x0, y0], s, buf)
+                        shading::<S, R, A, GOURAUD_ONLY, AVX>(f, [tw, th], 0, None, buf)
                     }
-                    TileKind::Mixed => {
-                        shading::<S, R, A, MIXED, AVX>(f, [tw, th], 0, [x0, y0], s, buf)
+                    TileKind::Mixed { .. } => {
+                        shading::<S, R, A, MIXED, AVX>(f, [tw, th], 0, rays, buf)
                     }
                 }
             }
@@ -1303,9 +1316,11 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
     let mut mat: Option<u32> = None;
     let mut phong = true;
     let mut gouraud = true;
+    let mut any_phong = false;
     let mut note = |p: &Prepared| {
         phong &= p.mode == Shading::Phong && mat.is_none_or(|m| m == p.material);
         gouraud &= p.mode == Shading::Gouraud;
+        any_phong |= p.mode == Shading::Phong;
         mat = Some(p.material);
     };
     if f.front_first() {
@@ -1322,7 +1337,7 @@ fn prepare_all(f: &Frame, org: [usize; 2], s: [usize; 2], buf: &mut TileBuf) -> 
     match mat {
         Some(m) if phong => TileKind::Phong(m),
         Some(_) if gouraud => TileKind::Gouraud,
-        _ => TileKind::Mixed,
+        _ => TileKind::Mixed { phong: any_phong },
     }
 }
 
@@ -1335,8 +1350,19 @@ enum TileKind {
     /// All Gouraud-shaded, of any materials: their colours were shaded at the vertices
     /// ([`GOURAUD_ONLY`]).
     Gouraud,
-    /// Anything else, or nothing prepared ([`MIXED`]).
-    Mixed,
+    /// Anything else, or nothing prepared ([`MIXED`]); `phong`: some triangle is Phong-shaded.
+    Mixed { phong: bool },
+}
+
+impl TileKind {
+    /// Whether some prepared triangle is Phong-shaded (the shading phase then needs [`Rays`]).
+    fn has_phong(self) -> bool {
+        match self {
+            TileKind::Phong(_) => true,
+            TileKind::Gouraud => false,
+            TileKind::Mixed { phong } => phong,
+        }
+    }
 }
 
 /// [`shading`]'s general loop: any mix of shading modes and materials.
@@ -1432,8 +1458,9 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// (`View`). In exact arithmetic it is the same point as the perspective-correct interpolation
 /// of the vertices' positions (SPEC section 5), for a merge one select of w in place of three
 /// two-term interpolations and three selects, and `prepare` no longer interpolates the
-/// positions to the raster vertices (1.03-1.05x a Phong frame: `benches/README.md`, "2026-12-24/25,
-/// eighth session").
+/// positions to the raster vertices (A/B against c4c65a5 on the peer scene into an f32 image:
+/// 1.011 and reversed 1/0.960, within noise; 1.03-1.08x on the tests' sphere into an f64 image:
+/// `benches/README.md`, the eighth and ninth sessions).
 /// The error bound changes form (`tolerance::fast_phong_abs`): an error in Q scales p along its
 /// own ray, so V = -p / |p| keeps its direction, and L moves by |p| dQ / Q.
 ///
@@ -1523,16 +1550,9 @@ fn shading<const S: u8, const R: bool, const A: bool, const K: u8, const AVX: bo
     f: &Frame,
     size: [usize; 2],
     tile_mat: u32,
-    org: [usize; 2],
-    pass: [usize; 2],
+    rays: Option<Rays>,
     buf: &mut TileBuf,
 ) {
-    // Gouraud tiles never reach the Phong code.
-    let rays = if K == GOURAUD_ONLY {
-        None
-    } else {
-        Rays::new(&f.view, org, pass)
-    };
     // Lanes of some run whose colour came out infinite or NaN (for `buf.non_finite`).
     let mut non_finite = M8::NONE;
     // A run whose Phong lanes wait to be shaded with the next run's.

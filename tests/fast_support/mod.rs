@@ -192,7 +192,8 @@ impl ExactCam {
     }
 
     /// The largest view depth of the clipped triangle over its smallest (the `depth_ratio` of
-    /// `tolerance::fast_phong_abs`); 1 in orthographic views, where w is 1.
+    /// `tolerance::fast_bary_abs` and `tolerance::fast_phong_abs`); 1 in orthographic views,
+    /// where w is 1.
     pub fn depth_ratio(&self, p: &[DVec3; 3]) -> f64 {
         if !self.persp {
             return 1.0;
