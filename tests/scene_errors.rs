@@ -263,3 +263,65 @@ fn cli_exits_2_with_the_message_and_no_panic() {
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// The field of a TOML shape error is the key path where the error falls, not a word from
+/// serde's message: that message quotes the offending *value* ("invalid type: boolean `true`,
+/// expected f64"), which had been reported as the field (`true`, `5`), or names nothing.
+#[test]
+fn shape_errors_name_the_key_path_not_the_value() {
+    let cases = [
+        // (line, replacement, reported line, field, words)
+        (
+            15,
+            "intensity = [0.5, true, 0.5]",
+            15,
+            "light[0].intensity[1]",
+            "invalid type",
+        ),
+        (
+            15,
+            "intensity = 3",
+            15,
+            "light[0].intensity",
+            "array of length 3",
+        ),
+        (13, "kind = 5", 13, "light[0].kind", "expected a string"),
+        (20, "kd = \"x\"", 20, "material[0].kd", "invalid type"),
+        (
+            26,
+            "material = { a = 1 }",
+            26,
+            "object[0].material",
+            "invalid type",
+        ),
+        (
+            25,
+            "triangles = [[[1, 1, 1], [0, 2, true], [0, 0, 1]]]",
+            25,
+            "object[0].triangles[0][1][2]",
+            "invalid type",
+        ),
+        (
+            21,
+            "shininess = 10",
+            21,
+            "material[0].shininess",
+            "unknown field",
+        ),
+        // Missing keys: the table's header line, the table's path and the key.
+        (2, "", 1, "camera.eye", "missing field"),
+        (13, "", 12, "light[0].kind", "missing field"),
+        (
+            16,
+            "[[light]]\nkind = \"point\"",
+            16,
+            "light[1].intensity",
+            "missing field",
+        ),
+    ];
+    for (line, with, at, field, words) in cases {
+        let e = err(&edit(line, with));
+        assert_eq!(e.field.as_deref(), Some(field), "{with:?}: {e}");
+        check(&e, at, field, words);
+    }
+}

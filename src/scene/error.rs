@@ -37,11 +37,26 @@ impl SceneError {
 
 impl SceneError {
     /// A TOML parse or shape error in `text` (the contents of `file`): the line from the error's
-    /// span, the field from serde's message, which names the key in backticks ("unknown field
-    /// `foo`", "missing field `eye`").
+    /// span, and the field from where that span falls in the document ([`key_path_at`]: the key
+    /// path of the key or value there, such as `light[0].intensity[1]` for a wrong type or
+    /// `material[0].shininess` for an unknown key), with the key that serde's message names in
+    /// backticks appended for a missing one ("missing field `eye`" at the `[camera]` header:
+    /// `camera.eye`). A syntax error names the key whose key or value it falls in, if any.
+    ///
+    /// (serde's message alone does not name the field of a wrong type: "invalid type: boolean
+    /// `true`, expected f64" quotes the value, which had been reported as the field.)
     pub fn from_toml(e: &toml::de::Error, text: &str, file: &Path) -> Self {
         let message = e.message().trim().to_string();
-        let field = message.split('`').nth(1).map(str::to_owned);
+        let quoted = message.split('`').nth(1);
+        let path = e.span().and_then(|s| key_path_at(text, s.start));
+        let field = match path {
+            Some(p) if message.starts_with("missing field") => {
+                Some(quoted.map_or(p.clone(), |k| format!("{p}.{k}")))
+            }
+            Some(p) => Some(p),
+            None if message.starts_with("missing field") => quoted.map(str::to_owned),
+            None => None,
+        };
         let line = e.span().map(|s| LineIndex::new(text).line(s.start));
         SceneError {
             file: file.to_path_buf(),
@@ -67,6 +82,50 @@ impl fmt::Display for SceneError {
 }
 
 impl std::error::Error for SceneError {}
+
+/// The key path (`light[1].position`, `object[0].triangles[0][2]`) of the innermost key or value
+/// of the TOML document `text` that holds byte `offset`, or None when no key or value holds it (a
+/// document with a syntax error is read as far as the parser recovers). The spans are the parser's: a key's, a value's, and for a table
+/// (`[camera]`, `[[light]]`) its header's, so an offset in a header names the table.
+fn key_path_at(text: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    type V<'a> = toml::Spanned<DeValue<'a>>;
+    fn in_table(t: &DeTable, at: usize, path: &mut String) -> bool {
+        for (k, v) in t.iter() {
+            let len = path.len();
+            if !path.is_empty() {
+                path.push('.');
+            }
+            path.push_str(k.get_ref());
+            if k.span().contains(&at) || in_value(v, at, path) {
+                return true;
+            }
+            path.truncate(len);
+        }
+        false
+    }
+    // Inner values first: an inline table's or array's span holds its elements'.
+    fn in_value(v: &V, at: usize, path: &mut String) -> bool {
+        let inner = match v.get_ref() {
+            DeValue::Table(t) => in_table(t, at, path),
+            DeValue::Array(a) => a.iter().enumerate().any(|(i, e)| {
+                let len = path.len();
+                path.push_str(&format!("[{i}]"));
+                let found = in_value(e, at, path);
+                if !found {
+                    path.truncate(len);
+                }
+                found
+            }),
+            _ => false,
+        };
+        inner || v.span().contains(&at)
+    }
+    // Recovering: a document with a syntax error still gives the keys around it.
+    let (doc, _) = DeTable::parse_recoverable(text);
+    let mut path = String::new();
+    in_table(doc.get_ref(), offset, &mut path).then_some(path)
+}
 
 /// Maps byte offsets in a text to 1-based line numbers.
 pub(crate) struct LineIndex {
