@@ -229,6 +229,70 @@ fn obj_index_out_of_range_names_obj_file_and_line() {
     assert!(e.to_string().contains("normal index 2"), "{e}");
 }
 
+/// OBJ statements with the wrong count of numbers, and a `w` that scales a vertex to infinity:
+/// tobj's own errors for the former name no line ("position parse error"), and it divides by
+/// the latter, which had given the reference a vertex at infinity (the fast path refused it as out
+/// of range). Each is reported with the OBJ file, its line and the statement.
+#[test]
+fn obj_coordinate_counts_and_w_are_checked_with_their_line() {
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    let cases = [
+        ("v 1 0\n", 4, "v", "got 2 numbers"),
+        ("v 1 0 0 1 1\n", 4, "v", "got 5 numbers"),
+        ("v 1 0 0 0.5 0.5 0.5 0.5\n", 4, "v", "got 7 numbers"),
+        ("v 1 0 0 0\n", 4, "v", "w = 0"),
+        ("v 1 0 0 1e-320\n", 4, "v", "not a finite number"),
+        ("vn 1 0\n", 4, "vn", "got 2 numbers"),
+        ("vt 0.5\n", 4, "vt", "got 1 numbers"),
+        ("v 1 1 0 0.5 0.5 0.5\n", 4, "v", "every vertex or none"),
+    ];
+    for (i, (bad, line, field, words)) in cases.into_iter().enumerate() {
+        let obj = format!("{tri}{bad}f 1 2 3\n");
+        let e = with_mesh(&format!("counts{i}"), &obj).unwrap_err();
+        assert!(e.file.ends_with("m.obj"), "{bad:?}: {e}");
+        assert_eq!(e.line, Some(line), "{bad:?}: {e}");
+        assert_eq!(e.field.as_deref(), Some(field), "{bad:?}: {e}");
+        assert!(
+            e.to_string().contains(words),
+            "{bad:?}: {words:?} not in {e}"
+        );
+    }
+    // What tobj accepts still loads: w (dividing x y z), vertex colours, extra vn and vt numbers.
+    let ok = "v 0 0 0 2\nv 2 0 0 2\nv 0 1 0 1\nvn 0 0 1 9\nvt 0 0 0\nf 1//1 2//1 3//1\n";
+    let SceneFile::Scene(s) = with_mesh("counts_ok", ok).unwrap() else {
+        panic!()
+    };
+    assert_eq!(s.triangles[0].p[1], glam::DVec3::new(1.0, 0.0, 0.0));
+    let coloured = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n";
+    assert!(with_mesh("counts_colours", coloured).is_ok());
+}
+
+/// An OBJ whose MTL file cannot be loaded, on an object without `material`: the error says why
+/// its faces have no material (it had said only that they have none).
+#[test]
+fn missing_mtl_file_is_named_when_a_face_needs_it() {
+    let dir = scratch("mtl");
+    let obj = "mtllib nothere.mtl\nusemtl shiny\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(dir.join("m.obj"), obj).unwrap();
+    let text = GOOD.replace(
+        "triangles = [[[1, 1, 1], [0, 2, 1], [0, 0, 1]]]\nmaterial = \"white\"",
+        "mesh = \"m.obj\"",
+    );
+    assert!(
+        !text.contains("triangles ="),
+        "the object's lines were replaced"
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, &text).unwrap();
+    let e = phong_oracle::scene::load(&path).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("object[0].material"), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("MTL file could not be loaded") && msg.contains("set `material`"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn obj_loads_with_smooth_normals_when_no_vn() {
     // Two triangles of a unit square in z = 0 sharing an edge: all normals +Z, and the shared

@@ -649,10 +649,17 @@ impl Cx<'_> {
                             return self.err(
                                 m.span(),
                                 &f("material"),
-                                format!(
-                                    "{} has faces without an MTL material: set `material`",
-                                    path.display()
-                                ),
+                                match &mesh.mtl_error {
+                                    Some(e) => format!(
+                                        "{} has faces without an MTL material (its MTL file \
+                                         could not be loaded: {e}): set `material`",
+                                        path.display()
+                                    ),
+                                    None => format!(
+                                        "{} has faces without an MTL material: set `material`",
+                                        path.display()
+                                    ),
+                                },
                             );
                         }
                     };

@@ -11,6 +11,9 @@ pub(crate) struct ObjMesh {
     pub triangles: Vec<ObjTriangle>,
     /// Materials from the MTL file(s), in tobj's order; `ObjTriangle::material` indexes these.
     pub materials: Vec<Material>,
+    /// Why the MTL file(s) could not be loaded, if they could not (tobj's message): a face then
+    /// has no MTL material, which the scene's `material` must supply.
+    pub mtl_error: Option<String>,
 }
 
 pub(crate) struct ObjTriangle {
@@ -25,6 +28,8 @@ pub(crate) struct ObjTriangle {
 /// Checks every face index and every number of `text` (an OBJ file), naming the line.
 fn prescan(path: &Path, text: &str) -> Result<(), SceneError> {
     let (mut nv, mut nvt, mut nvn) = (0i64, 0i64, 0i64);
+    // Whether the first vertex has colours (None before it).
+    let mut first_coloured: Option<bool> = None;
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let mut words = raw.split_whitespace();
@@ -32,15 +37,72 @@ fn prescan(path: &Path, text: &str) -> Result<(), SceneError> {
         let err = |field: &str, msg: String| SceneError::new(path, Some(line), Some(field), msg);
         match tag {
             "v" | "vn" | "vt" => {
+                let mut nums = Vec::new();
                 for w in words.clone() {
                     match w.parse::<f64>() {
-                        Ok(x) if x.is_finite() => {}
+                        Ok(x) if x.is_finite() => nums.push(x),
                         _ => return Err(err(tag, format!("`{w}` is not a finite number"))),
                     }
                 }
+                // The counts tobj accepts (its errors name no line): v x y z [w | r g b],
+                // vn x y z, vt u v; tobj ignores numbers past the third of a vn, the second of a vt.
+                let n = nums.len();
                 match tag {
-                    "v" => nv += 1,
+                    "v" => {
+                        if !matches!(n, 3 | 4 | 6) {
+                            return Err(err(
+                                "v",
+                                format!(
+                                    "a vertex is x y z, x y z w or x y z r g b: got {n} numbers"
+                                ),
+                            ));
+                        }
+                        if n == 4 {
+                            // tobj divides x, y and z by w.
+                            let w = nums[3];
+                            if w == 0.0 {
+                                return Err(err(
+                                    "v",
+                                    "w = 0: x, y and z cannot be divided by it".into(),
+                                ));
+                            }
+                            if let Some(x) = nums[..3].iter().find(|&&x| !(x / w).is_finite()) {
+                                return Err(err(
+                                    "v",
+                                    format!("{x} / w (w = {w:e}) is not a finite number"),
+                                ));
+                            }
+                        }
+                        // tobj keeps the colours in a list of their own, which a face then
+                        // indexes by vertex: some vertices without them fail it, line unnamed.
+                        let coloured = n == 6;
+                        match first_coloured {
+                            None => first_coloured = Some(coloured),
+                            Some(c) if c != coloured => {
+                                return Err(err(
+                                    "v",
+                                    format!(
+                                        "vertex colours (x y z r g b) must be given for every \
+                                         vertex or none: this one {} them, the first vertex {}",
+                                        if coloured { "has" } else { "lacks" },
+                                        if c { "has" } else { "does not" }
+                                    ),
+                                ));
+                            }
+                            Some(_) => {}
+                        }
+                        nv += 1
+                    }
+                    "vn" if n < 3 => {
+                        return Err(err("vn", format!("a normal is x y z: got {n} numbers")));
+                    }
                     "vn" => nvn += 1,
+                    _ if n < 2 => {
+                        return Err(err(
+                            "vt",
+                            format!("a texture coordinate is u v: got {n} numbers"),
+                        ));
+                    }
                     _ => nvt += 1,
                 }
             }
@@ -102,6 +164,7 @@ pub(crate) fn load_obj(path: &Path) -> Result<ObjMesh, SceneError> {
     };
     let (models, materials) = tobj::load_obj(path, &options)
         .map_err(|e| SceneError::new(path, None, None, format!("cannot parse OBJ: {e}")))?;
+    let mtl_error = materials.as_ref().err().map(|e| e.to_string());
     let materials = match materials {
         Ok(ms) => ms
             .iter()
@@ -145,6 +208,7 @@ pub(crate) fn load_obj(path: &Path) -> Result<ObjMesh, SceneError> {
     Ok(ObjMesh {
         triangles,
         materials,
+        mtl_error,
     })
 }
 
