@@ -88,10 +88,10 @@ def main():
             chains[cur].append((short(ln), next(it, "").rsplit("/", 1)[-1]))
 
     split = collections.Counter()
+    target = a.within or a.anchor
     for addr, c in counts.items():
         chain = chains.get(addr, [])  # innermost first: (function, location in it)
         names = [f for f, _ in chain]
-        target = a.within or a.anchor
         if target not in names:
             split[f"(outside {target})"] += c
             continue

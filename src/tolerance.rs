@@ -231,8 +231,8 @@ pub fn fast_eval_abs(kd_ii: f64, ks_ii: f64, n: f64, kappa: f64) -> f64 {
 /// |d lambda_i| <= e r / (1 - 2 e r), e itself (to first order) in the affine case r = 1. The
 /// corners' bounds use 0 <= lambda_i <= 1: true of the samples this bound is for, covered and
 /// farther than the snapping slack from every edge (`tests/fast_vs_reference.rs` skips the
-/// others), where every b_i > 0. The test `perspective_barycentric_error_is_within_its_bound` checks it on random triangles, and
-/// that e alone is not a bound once r > 1. Evaluating the planes (f64 base narrowed once, one f32
+/// others), where every b_i > 0. The test `perspective_barycentric_error_is_within_its_bound`
+/// checks it on random triangles, and that e alone is not a bound once r > 1. Evaluating the planes (f64 base narrowed once, one f32
 /// add) and U / Q (one division, one multiply) rounds 4 more times: 8u with margin.
 pub fn fast_bary_abs(mag_px: f64, h_min_px: f64, depth_ratio: f64) -> f64 {
     perspective_bary_abs(FAST_VERTEX_RASTER_REL * mag_px / h_min_px, depth_ratio) + 8.0 * U32

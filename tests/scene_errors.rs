@@ -372,6 +372,8 @@ fn shape_errors_name_the_key_path_not_the_value() {
             "material[0].shininess",
             "unknown field",
         ),
+        // A syntax error inside a value: the key whose value it falls in.
+        (20, "kd = 1.2.3", 20, "material[0].kd", "invalid float"),
         // Missing keys: the table's header line, the table's path and the key.
         (2, "", 1, "camera.eye", "missing field"),
         (13, "", 12, "light[0].kind", "missing field"),

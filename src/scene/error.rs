@@ -41,21 +41,21 @@ impl SceneError {
     /// path of the key or value there, such as `light[0].intensity[1]` for a wrong type or
     /// `material[0].shininess` for an unknown key), with the key that serde's message names in
     /// backticks appended for a missing one ("missing field `eye`" at the `[camera]` header:
-    /// `camera.eye`). A syntax error names the key whose key or value it falls in, if any.
+    /// `camera.eye`). A syntax error names the key whose key or value it falls in, if any
+    /// (`kd = 1.2.3`: `material[0].kd`; an extra `=` or a duplicate key: none).
     ///
     /// (serde's message alone does not name the field of a wrong type: "invalid type: boolean
     /// `true`, expected f64" quotes the value, which had been reported as the field.)
     pub fn from_toml(e: &toml::de::Error, text: &str, file: &Path) -> Self {
         let message = e.message().trim().to_string();
-        let quoted = message.split('`').nth(1);
         let path = e.span().and_then(|s| key_path_at(text, s.start));
-        let field = match path {
-            Some(p) if message.starts_with("missing field") => {
-                Some(quoted.map_or(p.clone(), |k| format!("{p}.{k}")))
-            }
-            Some(p) => Some(p),
-            None if message.starts_with("missing field") => quoted.map(str::to_owned),
-            None => None,
+        // The key a "missing field `eye`" message names.
+        let missing = message
+            .strip_prefix("missing field")
+            .and_then(|m| m.split('`').nth(1));
+        let field = match (path, missing) {
+            (Some(p), Some(k)) => Some(format!("{p}.{k}")),
+            (p, k) => p.or(k.map(str::to_owned)),
         };
         let line = e.span().map(|s| LineIndex::new(text).line(s.start));
         SceneError {
@@ -85,8 +85,9 @@ impl std::error::Error for SceneError {}
 
 /// The key path (`light[1].position`, `object[0].triangles[0][2]`) of the innermost key or value
 /// of the TOML document `text` that holds byte `offset`, or None when no key or value holds it (a
-/// document with a syntax error is read as far as the parser recovers). The spans are the parser's: a key's, a value's, and for a table
-/// (`[camera]`, `[[light]]`) its header's, so an offset in a header names the table.
+/// document with a syntax error is read as far as the parser recovers). The spans are the
+/// parser's: a key's, a value's, and for a table (`[camera]`, `[[light]]`) its header's, so an
+/// offset in a header names the table.
 fn key_path_at(text: &str, offset: usize) -> Option<String> {
     use toml::de::{DeTable, DeValue};
     type V<'a> = toml::Spanned<DeValue<'a>>;

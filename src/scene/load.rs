@@ -646,20 +646,16 @@ impl Cx<'_> {
                         (Some(m), _) => m,
                         (None, Some(k)) if base + k < materials.len() => base + k,
                         _ => {
+                            let why = mesh.mtl_error.as_ref().map_or(String::new(), |e| {
+                                format!(" (its MTL file could not be loaded: {e})")
+                            });
                             return self.err(
                                 m.span(),
                                 &f("material"),
-                                match &mesh.mtl_error {
-                                    Some(e) => format!(
-                                        "{} has faces without an MTL material (its MTL file \
-                                         could not be loaded: {e}): set `material`",
-                                        path.display()
-                                    ),
-                                    None => format!(
-                                        "{} has faces without an MTL material: set `material`",
-                                        path.display()
-                                    ),
-                                },
+                                format!(
+                                    "{} has faces without an MTL material{why}: set `material`",
+                                    path.display()
+                                ),
                             );
                         }
                     };
