@@ -11,6 +11,7 @@ glOrtho, the viewport map of docs/conventions.md section 2), as `phong-oracle ex
 import json
 import math
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -70,7 +71,8 @@ def scene(triangles, *, eye=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0), fov=None,
                    "fov_y_deg": fov, "ortho_height": ortho, "width": width, "height": height,
                    "near": near, "far": far, "view_matrix": look_at(eye, target, up),
                    "projection_matrix": proj,
-                   "viewport_matrix": [[width / 2, 0, 0, width / 2], [0, -height / 2, 0, height / 2],
+                   "viewport_matrix": [[width / 2, 0, 0, width / 2],
+                                       [0, -height / 2, 0, height / 2],
                                        [0, 0, 0.5, 0.5], [0, 0, 0, 1]]},
         "ambient": list(ambient),
         "lights": list(lights),
@@ -292,7 +294,8 @@ def viewport_off_by_one_shrinks_the_image():
 
 @test
 def diffuse_and_light_vector_bugs():
-    # Face N = (P1 - P3) x (P2 - P3) = (-16,0,0) x (-8,-16,0) -> (0,0,1); kd 1, ka 0, clamp off, a directional light travelling (0, 0, +1):
+    # Face N = (P1 - P3) x (P2 - P3) = (-16,0,0) x (-8,-16,0) -> (0,0,1); kd 1, ka 0, clamp
+    # off, a directional light travelling (0, 0, +1):
     # L = -direction = (0, 0, -1), N.L = -1, lit from behind. Correct: max(0, -1) = 0.
     # no_diffuse_clamp: -1 (the PFM holds it unclamped). light_vector_reversed: L = (0, 0, 1),
     # N.L = 1.
@@ -382,16 +385,19 @@ def far_plane_clips():
 
 @test
 def zbuffer_nearer_wins_and_ties_keep_the_first():
-    # Red at z = 0 drawn first, green at z = 1 (nearer the eye at z = 5): green wins. Two
-    # coplanar triangles at exactly the same depth: the first drawn keeps the sample.
+    # tri(z, material): red at z = 0 and green at z = 1, nearer the eye at z = 5: green wins in
+    # either order. The same triangle twice, red then green or green then red: an exact depth
+    # tie, and the first drawn keeps the sample. Orthographic and perspective alike.
     mats = [{"name": "r", "ka": [1, 0, 0], "kd": [0] * 3, "ks": [0] * 3, "n": 1},
             {"name": "g", "ka": [0, 1, 0], "kd": [0] * 3, "ks": [0] * 3, "n": 1}]
     tri = lambda z, m: {"positions": [(-8, 8, z), (8, 8, z), (0, -8, z)], "material": m}
     amb = (1, 1, 1)
-    assert rendered(scene([tri(0, 0), tri(1, 1)], ortho=16, ambient=amb, materials=mats))[8][8] == (0, 255, 0, 255)
-    assert rendered(scene([tri(1, 1), tri(0, 0)], ortho=16, ambient=amb, materials=mats))[8][8] == (0, 255, 0, 255)
-    assert rendered(scene([tri(0, 0), tri(0, 1)], ortho=16, ambient=amb, materials=mats))[8][8] == (255, 0, 0, 255)
-    assert rendered(scene([tri(0, 1), tri(0, 0)], ortho=16, ambient=amb, materials=mats))[8][8] == (0, 255, 0, 255)
+    red, green = (255, 0, 0, 255), (0, 255, 0, 255)
+    for order, want in (((tri(0, 0), tri(1, 1)), green), ((tri(1, 1), tri(0, 0)), green),
+                        ((tri(0, 0), tri(0, 1)), red), ((tri(0, 1), tri(0, 0)), green)):
+        for camera in ({"ortho": 16}, {"fov": 60}):
+            img = rendered(scene(list(order), ambient=amb, materials=mats, **camera))
+            assert img[8][8] == want, f"{camera}: {img[8][8]}"
 
 
 @test
@@ -399,7 +405,8 @@ def encodings_round_half_up():
     # linear: 255 * 0.5 = 127.5 -> 128. sRGB: 1.055 * 0.5^(1/2.4) - 0.055 = 0.735357,
     # * 255 = 187.516 -> 188; 0.001 is on the linear piece: 12.92 * 0.001 * 255 = 3.29 -> 3.
     assert toy.code(0.5, "linear") == 128 and toy.code(0.5, "srgb") == 188
-    assert toy.code(0.001, "srgb") == 3 and toy.code(1.7, "srgb") == 255 and toy.code(-1, "linear") == 0
+    assert toy.code(0.001, "srgb") == 3
+    assert toy.code(1.7, "srgb") == 255 and toy.code(-1, "linear") == 0
 
 
 @test
@@ -449,8 +456,8 @@ def bad_input_exits_2():
         proc, out = run(sc)
         assert proc.returncode == 2 and proc.stderr.startswith("toy_renderer:"), proc.stderr
         assert not os.path.exists(out)
-    proc = subprocess.run([sys.executable, RENDERER, "/nonexistent.json", os.path.join(TMP, "x.png")],
-                          capture_output=True, text=True)
+    missing = [sys.executable, RENDERER, "/nonexistent.json", os.path.join(TMP, "x.png")]
+    proc = subprocess.run(missing, capture_output=True, text=True)
     assert proc.returncode == 2 and "cannot read" in proc.stderr
 
 
@@ -463,6 +470,7 @@ def main():
         except Exception as e:  # report every failure, then the count
             failed += 1
             print(f"FAIL {t.__name__}: {type(e).__name__}: {e}")
+    shutil.rmtree(TMP, ignore_errors=True)
     print(f"{passed} passed, {failed} failed")
     return 0 if failed == 0 else 1
 
