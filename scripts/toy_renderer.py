@@ -314,7 +314,7 @@ def illuminate(p, n, mat, scene, bugs):
             dist = math.sqrt(dot(to_light, to_light))
             if dist == 0.0:
                 continue                                     # light at p: no direction, nothing
-            l = scale(to_light, 1.0 / dist)
+            l = (to_light[0] / dist, to_light[1] / dist, to_light[2] / dist)
             if light["attenuation"] is not None:
                 kc, kl, kq = light["attenuation"]
                 denom = kc + kl * dist + kq * dist * dist
@@ -398,8 +398,9 @@ class Plane:
     """A source triangle's plane in view space, for intersecting sample rays with it.
 
     With n = e1 x e2 (e1 = v1 - v0, e2 = v2 - v0), a point X on the plane has barycentric
-    weights b1 = (X - v0).g1 and b2 = (X - v0).g2 for g1 = (e2 x n) / |n|^2, g2 = (n x e1) / |n|^2
-    (dot X - v0 = b1 e1 + b2 e2 with each g). These are the perspective-correct weights.
+    weights b1 = (X - v0).g1 and b2 = (X - v0).g2 for g1 = (e2 x n) / |n|^2, g2 = (n x e1) / |n|^2:
+    X - v0 = b1 e1 + b2 e2, and g1.e1 = g2.e2 = 1, g1.e2 = g2.e1 = 0. Weights of the point where
+    the sample's ray meets the plane are the perspective-correct ones.
     """
 
     def __init__(self, v):
