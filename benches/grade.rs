@@ -1,4 +1,4 @@
-//! Speed of grading (issue 7's targets): one 256 x 256 submission with full diagnosis, cold (every
+//! Speed of grading: one 256 x 256 submission with full diagnosis, cold (every
 //! single-mistake render made for it) and warm (the per-scene cache filled, as for every student
 //! of a batch after the first), and a class of 100 students with `grade batch` (aim: under a
 //! minute), reports and all.

@@ -1,5 +1,5 @@
 //! BSP construction: the chunk shortcut changes nothing, deep trees need no call stack, and the
-//! robustness cases of issue 4 (near-coplanar, vertex on the plane, degenerate input, names).
+//! robustness cases (near-coplanar, vertex on the plane, degenerate input, names).
 
 mod bsp_support;
 

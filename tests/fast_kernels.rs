@@ -587,11 +587,11 @@ fn an_8bit_image_holds_the_png_codes_of_the_f64_image() {
                 .count();
         }
     }
-    // Measured on 2026-12-24: 75,988 pixels over both builds. The bound only asks that the
-    // comparison sees the rounding rule at all, with room for scenes to change.
+    // The shipped scenes give tens of thousands of such pixels over both builds. The bound only
+    // asks that the comparison sees the rounding rule at all, with room for scenes to change.
     assert!(truncated_differ > 1000, "{truncated_differ} pixels");
     // The scenes reach most codes, so the comparison covers the rounding across the range
-    // (all 256 red codes, measured on 2026-12-24; the bound leaves room for scenes to change).
+    // (they reach all 256 red codes; the bound leaves room for scenes to change).
     assert!(
         distinct.len() > 200,
         "{} distinct red codes",

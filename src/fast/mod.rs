@@ -176,9 +176,8 @@ pub fn render_into_u8(
 /// depth (see [`solid`]). Whole clusters of back faces are skipped before setup reads them
 /// ([`cluster`]), with no change to the image, and each Gouraud vertex that triangles share is
 /// shaded once per setup chunk ([`share`]), with no change to the image either. Preparing the
-/// 81,920-triangle sphere takes 30-55 ms, two or three of its frames (`cargo bench --bench fast --
-/// prepare`); finding the shared vertices added 5-16 ms of it (`fast_frame`'s "prepared in", three
-/// runs each on 2026-12-23: 40-52 ms against 33-36 ms before).
+/// 81,920-triangle sphere takes two or three of its frames (`cargo bench --bench fast --
+/// prepare`; figures in `benches/README.md`), paid once per scene.
 #[derive(Debug, Clone)]
 pub struct Prepared<'a> {
     scene: &'a Scene,

@@ -703,8 +703,7 @@ unsafe fn u8_row_avx2(dst: &mut [[u8; 4]], col: [&[f32]; 3], id: &[u32], bg: [f3
 /// half) and written as streaming stores. Returns how many pixels it wrote; the last
 /// `dst.len() % 8` are left to the caller's portable loop. That loop put each pixel together
 /// from scalar loads (`vinsertps`) and converted the background from f64 every time; this one
-/// makes a Phong frame into an f32 image 1.056x faster (benches/README.md, 2026-12-22, sixth
-/// session). The values are copied, not computed, so they are the portable loop's bits
+/// is measurably faster (`benches/README.md`). The values are copied, not computed, so they are the portable loop's bits
 /// (`tests/fast_kernels.rs`).
 ///
 /// # Safety
@@ -1206,11 +1205,8 @@ unsafe fn rows_avx2<const ORDERED: bool>(r: &Rows8, buf: &mut TileBuf) {
         }
         // No early exit for a row with no covered lane (as `samples` has): its depths and ids
         // are loaded and stored back unchanged. Whether a row of the window is empty depends on
-        // the triangle's shape, and that branch was costly: without it a Phong frame of the
-        // peer benchmark is 1.04-1.12x faster (`scripts/ab_fast_frame.sh`, 41 pairs, both
-        // orders, in a quiet hour and a busy one; `benches/README.md`, 2026-12-24, third
-        // session). Cachegrind's branch simulator (`--branch-sim=yes`, one thread) had counted
-        // it mispredicted at 23% of its runs.
+        // the triangle's shape, so the branch mispredicts often (Cachegrind's branch simulator,
+        // `--branch-sim=yes`), and a frame is faster without it (`benches/README.md`).
         let base = y * TILE + r.bx;
         let held_id = buf.id[base..base + LANES].as_mut_ptr();
         // SAFETY: `held_id` points at LANES u32 of `buf.id` (the slice above).
@@ -1458,9 +1454,7 @@ fn load_run(v: &[u32], base: usize) -> U8 {
 /// (`View`). In exact arithmetic it is the same point as the perspective-correct interpolation
 /// of the vertices' positions (SPEC section 5), for a merge one select of w in place of three
 /// two-term interpolations and three selects, and `prepare` no longer interpolates the
-/// positions to the raster vertices (A/B against c4c65a5 on the peer scene into an f32 image:
-/// 1.011 and reversed 1/0.960, within noise; 1.03-1.08x on the tests' sphere into an f64 image:
-/// `benches/README.md`, the eighth and ninth sessions).
+/// positions to the raster vertices (the measured effect is in `benches/README.md`).
 /// The error bound changes form (`tolerance::fast_phong_abs`): an error in Q scales p along its
 /// own ray, so V = -p / |p| keeps its direction, and L moves by |p| dQ / Q.
 ///
@@ -1537,12 +1531,10 @@ impl Rays {
 ///
 /// `K`: which triangles the tile holds ([`prepare_all`]'s [`TileKind`]). [`PHONG_ONE`]: all
 /// Phong-shaded with material `tile_mat`, so the merges test no shading mode and no change of
-/// material, and carry no flat or Gouraud colour (1.055-1.057x a Phong frame of the peer
-/// benchmark against c2074a1, 101 pairs twice; 1.066-1.087x within one build against
-/// `FastOptions::mixed_tiles`, three runs of 21-41 pairs). [`GOURAUD_ONLY`]: all Gouraud-shaded,
-/// so the merges test no shading mode and never reach the Phong code: no Phong attributes
-/// carried, no run waits (1.014-1.036x a Gouraud frame against 20241f1, seven runs of 61-101
-/// pairs, but within one build 1.004-1.009x, two runs of 41: the cross-build runs overstated it).
+/// material, and carry no flat or Gouraud colour (a Phong frame of the peer benchmark is
+/// 1.07-1.09x faster than with `FastOptions::mixed_tiles`). [`GOURAUD_ONLY`]: all
+/// Gouraud-shaded, so the merges test no shading mode and never reach the Phong code: no Phong
+/// attributes carried, no run waits (under 1% a Gouraud frame, measured within one build).
 /// [`MIXED`]: the general loop, which every tile takes under `mixed_tiles`. The lanes see the
 /// same operations in each, so the same bits (`tests/fast_kernels.rs` compares the images).
 #[inline(always)]

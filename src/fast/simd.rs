@@ -183,8 +183,7 @@ impl<const N: usize> Mx<N> {
     ///
     /// On x86_64 four lanes at a time by SSE2's `movmskps` (part of the baseline, so legal in
     /// the portable build too). Written as a loop of shifts, LLVM reduced the lanes through a
-    /// tree of compares, shuffles and ors, about a dozen instructions per call (`perf annotate`;
-    /// `callgrind` counted the line at 24.8 million instructions in six frames, 2026-12-23).
+    /// tree of compares, shuffles and ors, about a dozen instructions per call (`perf annotate`).
     #[inline(always)]
     pub fn bits(self) -> u32 {
         #[cfg(target_arch = "x86_64")]
@@ -352,8 +351,8 @@ impl<const N: usize> Fx<N> {
     ///
     /// Squaring takes floor(log2 n) + popcount(n) multiplications ([`squaring_multiplications`])
     /// where log2 and exp2 take about fifty lane operations, one of them a division (counted in
-    /// their code below): Phong frames of the benchmark spheres (n = 20 and
-    /// 32) ran 1.05-1.10x faster (benches/README.md, 2026-12-18). The branch is on a per-material
+    /// their code below), which makes Phong frames of the benchmark spheres (n = 20 and 32)
+    /// faster (`benches/README.md`). The branch is on a per-material
     /// constant, the same for every lane and call.
     #[inline(always)]
     pub fn clamped_pow(self, n: f32) -> Self {

@@ -1,7 +1,8 @@
 //! The f64 reference (the oracle): illumination, shading, coverage, BSP ordering, rendering.
 //!
-//! Depends on [`crate::scene`] only; never on [`crate::fast`], so that a bug in the fast path
-//! cannot hide in both.
+//! Depends on the shared modules only: [`crate::scene`] (the validated scene),
+//! [`crate::image_io`] (images and encodings) and [`crate::tolerance`] (named constants). Never on
+//! [`crate::fast`], so that a bug in the fast path cannot hide in both.
 
 pub mod bsp;
 pub mod camera;

@@ -83,7 +83,7 @@ pub fn pyrender(file: &str) -> Pyrender {
     }
 }
 
-/// The deliberate mistakes every comparison must reject (issue 9).
+/// The deliberate mistakes every comparison must reject.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Perturbation {
     /// The vertical field of view 2 degrees wider.
