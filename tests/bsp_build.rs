@@ -91,7 +91,8 @@ proptest! {
             let v = &p.vertices;
             prop_assert_eq!(t.skipped().contains(&i), (v[0] - v[2]).cross(v[1] - v[2]) == DVec3::ZERO);
             if t.skipped().contains(&i) {
-                // Skipped exactly when SPEC section 5's cross product is zero (no face normal).
+                // Skipped exactly when the face normal's cross product
+                // (docs/conventions.md#shading-modes) is zero (no face normal).
                 let v = &p.vertices;
                 prop_assert_eq!((v[0] - v[2]).cross(v[1] - v[2]), DVec3::ZERO);
                 continue;

@@ -1,6 +1,7 @@
-//! Coverage of the fast rasterizer, exact tier (SPEC section 3): tilings cover each sample exactly
-//! once, and every sample farther than the snapping slack from every edge is covered exactly as
-//! f64 arithmetic says. Hard cases: huge and tiny triangles, slivers, vertices behind the eye, a
+//! Coverage of the fast rasterizer, exact tier
+//! (docs/conventions.md#coverage-and-the-top-left-rule): tilings cover each sample exactly once,
+//! and every sample farther than the snapping slack from every edge is covered exactly as f64
+//! arithmetic says. Hard cases: huge and tiny triangles, slivers, vertices behind the eye, a
 //! 10,000-triangle fan around one vertex.
 
 mod fast_support;

@@ -135,8 +135,8 @@ fn regions_scene() -> Scene {
         } else {
             Shading::Phong
         };
-        // Phong triangles without vertex normals (zero length; SPEC section 5): every sample
-        // takes the face normal, in the Phong loop as in the general one.
+        // Phong triangles without vertex normals (zero length; docs/conventions.md#shading-modes):
+        // every sample takes the face normal, in the Phong loop as in the general one.
         if t.shading == Shading::Phong && c.x < -0.4 {
             t.n = [DVec3::ZERO; 3];
         }

@@ -17,8 +17,9 @@
 //! The coverage property has no such limits: degenerate, tiny, huge and behind-the-eye triangles.
 //!
 //! BSP: the reference draws `visibility = "bsp"` scenes with its z-buffer until the BSP module
-//! lands, so the fast painter's image is compared with the reference z-buffer image (SPEC section
-//! 3: the same image for scenes without interpenetration), coverage and flat colour.
+//! lands, so the fast painter's image is compared with the reference z-buffer image
+//! (docs/conventions.md#visibility: the same image for scenes without interpenetration), coverage
+//! and flat colour.
 
 // Pixels are indexed across several parallel arrays (images, hits, edge masks).
 #![allow(clippy::needless_range_loop)]
@@ -618,10 +619,11 @@ fn the_generator_yields_scenes_and_compares_samples() {
 
 #[test]
 fn triangles_without_vertex_normals_take_the_face_normal() {
-    // Vertex normals of zero length (SPEC section 5): Phong interpolates zero and takes the face
-    // normal at every sample, Gouraud takes it at every vertex, flat at the centroid. So the
-    // image is that of the same triangles with the face normal at each vertex, which is the
-    // reference image the fast one is held to here (the bounds of that well-conditioned scene).
+    // Vertex normals of zero length (docs/conventions.md#shading-modes): Phong interpolates zero
+    // and takes the face normal at every sample, Gouraud takes it at every vertex, flat at the
+    // centroid. So the image is that of the same triangles with the face normal at each vertex,
+    // which is the reference image the fast one is held to here (the bounds of that
+    // well-conditioned scene).
     for (seed, shading) in [
         (3, Shading::Phong),
         (4, Shading::Gouraud),

@@ -1,4 +1,5 @@
-//! The illumination model (SPEC section 4): analytic cases with derivations, and invariants.
+//! The illumination model (docs/conventions.md#illumination): analytic cases with derivations, and
+//! invariants.
 
 use approx::assert_abs_diff_eq;
 use glam::{DMat3, DQuat, DVec3};
@@ -245,7 +246,8 @@ fn degenerate_configurations_give_no_nan() {
 
 #[test]
 fn max_zero_power_is_zero_at_the_clamp_for_every_exponent() {
-    // SPEC: max(0, x)^n is 0 when x <= 0, for every n including 0 (no 0^0 = 1).
+    // docs/conventions.md#degenerate-cases: max(0, x)^n is 0 when x <= 0, for every n including 0
+    // (no 0^0 = 1).
     for n in [0.0, 0.5, 1.0, 10.0, 1e6] {
         assert_eq!(clamped_pow(0.0, n), 0.0);
         assert_eq!(clamped_pow(-0.5, n), 0.0);

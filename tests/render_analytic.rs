@@ -75,9 +75,10 @@ fn a_plane_facing_the_camera_under_a_directional_light_is_uniform() {
     }
 }
 
-/// Raster sample (x + 0.5, y + 0.5) of [`facing_plane`]'s camera hits the plane at
-/// (4 xn tan 30, 4 yn tan 30, 0) with xn = 2 sx / 48 - 1, yn = 1 - 2 sy / 48 (SPEC section 2,
-/// the camera at distance 4 looking down -z with +y up).
+/// Raster sample (x + 0.5, y + 0.5) of [`facing_plane`]'s camera hits the plane at (4 xn tan 30, 4
+/// yn tan 30, 0) with xn = 2 sx / 48 - 1, yn = 1 - 2 sy / 48
+/// (docs/conventions.md#raster-space-and-pixel-centres, the camera at distance 4 looking down -z
+/// with +y up).
 fn plane_point(x: u32, y: u32) -> DVec3 {
     let t = 30f64.to_radians().tan();
     let xn = 2.0 * (x as f64 + 0.5) / 48.0 - 1.0;

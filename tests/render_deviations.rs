@@ -1,4 +1,4 @@
-//! The renderer-level mistakes of SPEC section 10: each changes the image of a scene where it
+//! The renderer-level mistakes of docs/mistakes.md: each changes the image of a scene where it
 //! matters and nothing where it must not (tier: exact, bit for bit). Also: painter's mode, and
 //! bit-identical output for any thread count.
 

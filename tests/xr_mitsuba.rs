@@ -1,6 +1,6 @@
 //! The reference against Mitsuba 3 (`fixtures/mitsuba/`, made by `scripts/render_mitsuba.py`:
 //! `scalar_rgb`, `direct` integrator, box filter, 256 independent samples per pixel, a Python
-//! BSDF whose eval is SPEC section 4 term for term).
+//! BSDF whose eval is docs/conventions.md#illumination term for term).
 //!
 //! Tier: *statistical*. A Mitsuba pixel estimates the box-filtered integral of radiance over the
 //! pixel square, so the reference is rendered with a [`REFERENCE_SPP`] stratified grid (the
@@ -13,12 +13,12 @@
 //!   background. There the integrand jumps and a k x k midpoint grid is no estimate of the box
 //!   integral to within Mitsuba's noise (its coverage estimate alone is off by up to 1/k of the
 //!   jump). Coverage mismatches there are expected, and they are not compared.
-//! - *terminator*: some sample of the pixel or a neighbour has the smooth shading normal facing
-//!   a light whose direction the flat triangle faces away from (N_face.L <= 0 < N.L). Mitsuba's
+//! - *terminator*: some sample of the pixel or a neighbour has the smooth shading normal facing a
+//!   light whose direction the flat triangle faces away from (N_face.L <= 0 < N.L). Mitsuba's
 //!   shadow ray from such a point starts below the triangle's plane, enters the convex mesh and
-//!   hits it (the shadow-terminator problem), so Mitsuba draws a shadow SPEC does not have.
-//!   Also *light terminator*: the samples of the pixel or a neighbour have N.L of both signs for
-//!   some light (the kink of max(0, N.L) and the jump of the specular gate: not smooth either).
+//!   hits it (the shadow-terminator problem), so Mitsuba draws a shadow the conventions do not
+//!   have. Also *light terminator*: the samples of the pixel or a neighbour have N.L of both signs
+//!   for some light (the kink of max(0, N.L) and the jump of the specular gate: not smooth either).
 //!   Both are computed here from the geometry, in addition to
 //! - *the committed shadow mask* `NAME.shadowmask.png` (the same effect found by the fixture
 //!   script's ray caster).

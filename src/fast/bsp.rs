@@ -1,12 +1,12 @@
 //! The fast path's own BSP order for painter's drawing (`visibility = "bsp"`).
 //!
 //! Split by trust, the fast path does not import `crate::reference::bsp`: it builds its own tree
-//! with the rules of SPEC section 6 (object space, view-independent; the textbook build order, the
-//! first polygon of the remaining list becomes the node; coplanar polygons join the node; a
-//! straddling polygon is split in two; back-to-front traversal: eye strictly in front of the
-//! node's plane draws back, node, front, otherwise front, node, back). It only needs the *drawing*
-//! order, not fragment names, so it is small; the reference's tree is what `bsp` and `grade bsp`
-//! report.
+//! with the rules of docs/conventions.md#bsp-trees (object space, view-independent; the textbook
+//! build order, the first polygon of the remaining list becomes the node; coplanar polygons join
+//! the node; a straddling polygon is split in two; back-to-front traversal: eye strictly in front
+//! of the node's plane draws back, node, front, otherwise front, node, back). It only needs the
+//! *drawing* order, not fragment names, so it is small; the reference's tree is what `bsp` and
+//! `grade bsp` report.
 //!
 //! Plane thickness: a vertex within `FAST_BSP_PLANE_EPS_REL * scene.extent()` of a plane is on
 //! it. Split points are computed from the lexicographically smaller endpoint of the edge, so the

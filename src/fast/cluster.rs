@@ -28,7 +28,7 @@
 //!
 //! Camera-relative positions D (eye at the origin), view depth Z, focal scales Fx, Fy in virtual
 //! pixels (raster x = cx + Fx X / Z). For a triangle with edges e1 = P2 - P1, e2 = P3 - P1 and
-//! SPEC's normal N (|N| twice its area), its exact raster area is
+//! the face normal N (|N| twice its area), its exact raster area is
 //! 2A = Fx Fy |det(D1, D2, D3)| / (Z1 Z2 Z3) = Fx Fy |N . D1| / (Z1 Z2 Z3).
 //! 1. **Cone.** Every unit face normal n lies within angle alpha of the axis a, and every vertex
 //!    in the ball (c, r). With L = |c - eye| and theta the angle between a and c - eye,
@@ -92,7 +92,7 @@ pub struct Cluster {
     pub axis: DVec3,
     pub cos_a: f64,
     pub sin_a: f64,
-    /// Largest (|P2 - P1| + |P3 - P1|) / |N| over the triangles (N = SPEC's normal, twice the
+    /// Largest (|P2 - P1| + |P3 - P1|) / |N| over the triangles (N = the face normal, twice the
     /// area): how far snapping can swing the area of the thinnest one, per unit of its area.
     pub kappa1: f64,
     /// Largest 1 / |N|.
@@ -351,7 +351,7 @@ mod tests {
                 let u2 = u1 * (rng.next() - 0.5) + n.cross(u1) * thin;
                 let p0 = center + rng.unit() * ball * rng.next();
                 let p = [p0, p0 + u1 * size, p0 + u2 * size];
-                // SPEC's normal (P1 - P3) x (P2 - P3) along n: back-facing, as built.
+                // the face normal (P1 - P3) x (P2 - P3) along n: back-facing, as built.
                 let p = if (p[0] - p[2]).cross(p[1] - p[2]).dot(n) > 0.0 {
                     p
                 } else {

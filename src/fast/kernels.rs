@@ -14,8 +14,8 @@
 //!
 //! Everything is camera-relative: the eye is the origin, V = normalize(-P).
 //!
-//! Per-channel model (SPEC section 4), with `kd_ii = Kd Ii` and `ks_ii = Ks Ii` premultiplied:
-//! `I = Ka Ia + sum_i att_i (kd_ii max(0, N.L) + ks_ii spec [N.L > 0])`.
+//! Per-channel model (docs/conventions.md#illumination), with `kd_ii = Kd Ii` and `ks_ii = Ks Ii`
+//! premultiplied: `I = Ka Ia + sum_i att_i (kd_ii max(0, N.L) + ks_ii spec [N.L > 0])`.
 
 use super::simd::{Fx, Mx, Vx};
 use crate::scene::{Effects, Light, Scene, SpecularModel};

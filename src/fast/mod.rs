@@ -1,4 +1,4 @@
-//! The fast f32 rasterizer: the same scenes and conventions as the reference (SPEC sections 2-5),
+//! The fast f32 rasterizer: the same scenes and conventions as the reference (docs/conventions.md),
 //! tiled, multi-threaded, eight samples per step, paying only for the effects a scene calls for.
 //!
 //! Split by trust: this module never imports `crate::reference`. It reads the shared
@@ -26,11 +26,11 @@
 //! - [`simd`]: the 8-lane types, compiled for AVX2+FMA (chosen at run time) and a portable
 //!   fallback, which give the same bits.
 //!
-//! Choices where SPEC is silent (documented in the README material too):
+//! Choices the conventions leave open (listed in docs/conventions.md too):
 //! - A vertex normal of zero length (no normal could be had) is replaced by the face normal where
 //!   one vertex normal is evaluated (Gouraud, provoking vertex); Phong interpolates the vertex
 //!   normals as they are and uses the face normal where the interpolated one has zero length
-//!   (SPEC section 5). The reference makes the same choices.
+//!   (docs/conventions.md#shading-modes). The reference makes the same choices.
 //! - Perspective-correct barycentrics are clamped to [0, 1] per sample, so samples covered by the
 //!   snapped triangle but just outside the exact one do not extrapolate attributes.
 //! - Multi-sampling: a pixel's colour is the mean over its k x k samples of the shaded colour
@@ -153,9 +153,9 @@ pub fn render_into_f32(
     render::render_with(scene, render::Known::NOTHING, opts, &p, false, img)
 }
 
-/// [`render_into`] into an 8-bit image: each pixel the linear-encoded PNG codes of
-/// [`render()`]'s pixel (SPEC section 7; [`ImageU8::from_image`] of its image, bit for bit), a
-/// quarter of the bytes of an f32 image. What a GPU renderer's RGBA8 colour read-back gives, as
+/// [`render_into`] into an 8-bit image: each pixel the linear-encoded PNG codes of [`render()`]'s
+/// pixel (docs/conventions.md#images-and-alpha; [`ImageU8::from_image`] of its image, bit for bit),
+/// a quarter of the bytes of an f32 image. What a GPU renderer's RGBA8 colour read-back gives, as
 /// stock pyrender's does. A non-finite colour is the same error as in an f64 image.
 pub fn render_into_u8(
     scene: &Scene,
@@ -342,10 +342,11 @@ impl<'a> Prepared<'a> {
     }
 }
 
-/// For every pixel (row-major), how many triangles cover its sample: the rasterizer's coverage
-/// with depth testing and shading off, through the same setup, bins, blocks and edge functions
-/// as [`render()`]. A mesh that tiles a region must give exactly 1 inside it (SPEC section 3).
-/// Uses one sample per pixel whatever the scene's `samples_per_pixel`.
+/// For every pixel (row-major), how many triangles cover its sample: the rasterizer's coverage with
+/// depth testing and shading off, through the same setup, bins, blocks and edge functions as
+/// [`render()`]. A mesh that tiles a region must give exactly 1 inside it
+/// (docs/conventions.md#coverage-and-the-top-left-rule). Uses one sample per pixel whatever the
+/// scene's `samples_per_pixel`.
 pub fn coverage_counts(scene: &Scene, opts: &FastOptions) -> Result<Vec<u32>, FastError> {
     let mut s = scene.clone();
     s.render.samples_per_pixel = 1;

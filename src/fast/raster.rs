@@ -17,12 +17,13 @@
 //! image is the same as drawing and shading in order, because the colour of a sample depends
 //! only on the triangle that wins it.
 //!
-//! Coverage (SPEC section 3) is decided with exact integer arithmetic on snapped coordinates:
-//! for the edge a -> b of a positively oriented triangle, `E(p) = dx (p.y - a.y) - dy (p.x - a.x)`
-//! (i64, fixed point), and a sample is covered when `E + bias >= 0` for all three edges, with
-//! `bias = 0` on top edges (dy = 0, dx > 0: horizontal, triangle below in y-down raster space) and
-//! left edges (dy < 0: triangle to the right) and `bias = -1` elsewhere, which turns `>= 0` into
-//! `> 0`. Hence a mesh tiling a region covers each sample exactly once.
+//! Coverage (docs/conventions.md#coverage-and-the-top-left-rule) is decided with exact integer
+//! arithmetic on snapped coordinates: for the edge a -> b of a positively oriented triangle, `E(p)
+//! = dx (p.y - a.y) - dy (p.x - a.x)` (i64, fixed point), and a sample is covered when `E + bias >=
+//! 0` for all three edges, with `bias = 0` on top edges (dy = 0, dx > 0: horizontal, triangle below
+//! in y-down raster space) and left edges (dy < 0: triangle to the right) and `bias = -1`
+//! elsewhere, which turns `>= 0` into `> 0`. Hence a mesh tiling a region covers each sample
+//! exactly once.
 //!
 //! Each tile (64 x 64 pixels) is rasterized by one thread from its own bins, into its own
 //! buffers, in draw order: the image is the same bits for any number of threads.
@@ -698,12 +699,12 @@ unsafe fn u8_row_avx2(dst: &mut [[u8; 4]], col: [&[f32]; 3], id: &[u32], bg: [f3
     x
 }
 
-/// [`OutPixel::row_avx2`] for an f32 image: eight pixels at a time, the tile's planar colours
-/// and ids turned into RGBA pixels with in-register shuffles (a 4 x 4 transpose in each 128-bit
-/// half) and written as streaming stores. Returns how many pixels it wrote; the last
-/// `dst.len() % 8` are left to the caller's portable loop. That loop put each pixel together
-/// from scalar loads (`vinsertps`) and converted the background from f64 every time; this one
-/// is measurably faster (`benches/README.md`). The values are copied, not computed, so they are the portable loop's bits
+/// [`OutPixel::row_avx2`] for an f32 image: eight pixels at a time, the tile's planar colours and
+/// ids turned into RGBA pixels with in-register shuffles (a 4 x 4 transpose in each 128-bit half)
+/// and written as streaming stores. Returns how many pixels it wrote; the last `dst.len() % 8` are
+/// left to the caller's portable loop. That loop put each pixel together from scalar loads
+/// (`vinsertps`) and converted the background from f64 every time; this one is measurably faster
+/// (`benches/README.md`). The values are copied, not computed, so they are the portable loop's bits
 /// (`tests/fast_kernels.rs`).
 ///
 /// # Safety
@@ -1283,12 +1284,12 @@ fn samples<const ORDERED: bool>(
 }
 
 /// Writes `buf.prepared[j]` for every triangle j of the tile that can hold a sample after
-/// visibility: with the front-first z-buffer ([`Frame::front_first`]), the front-facing ones and the
-/// back-facing ones whose visibility ran (`buf.ran_back`); otherwise all. Done before the shading
-/// phase rather than on first use inside it: the lookup of a lazily prepared entry and its
-/// unpredictable first-use branch sat at the head of every (triangle, run) merge. A triangle
-/// whose bounding box touches the tile but that covers none of its samples is prepared for
-/// nothing (11% of the front-facing visits on the peer benchmark's sphere).
+/// visibility: with the front-first z-buffer ([`Frame::front_first`]), the front-facing ones and
+/// the back-facing ones whose visibility ran (`buf.ran_back`); otherwise all. Done before the
+/// shading phase rather than on first use inside it: the lookup of a lazily prepared entry and its
+/// unpredictable first-use branch sat at the head of every (triangle, run) merge. A triangle whose
+/// bounding box touches the tile but that covers none of its samples is prepared for nothing (11%
+/// of the front-facing visits on the peer benchmark's sphere).
 ///
 /// Returns what the prepared triangles have in common ([`TileKind`]), for the shading phase to
 /// take the loop made for it.
@@ -1446,17 +1447,17 @@ fn load_run(v: &[u32], base: usize) -> U8 {
     U8([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]])
 }
 
-/// The camera-relative position of a Phong sample in perspective, rebuilt from the sample's ray
-/// and its view depth w = 1 / Q (Q: the winning triangle's own plane, evaluated for its
-/// barycentrics in the merge anyway) instead of interpolated: `p = w d`, where `d` is the
-/// sample's ray scaled to unit view depth, `-back + ((2 X / wv - 1) / sx) right +
-/// ((1 - 2 Y / hv) / sy) up` at virtual raster (X, Y), the inverse of setup's projection
-/// (`View`). In exact arithmetic it is the same point as the perspective-correct interpolation
-/// of the vertices' positions (SPEC section 5), for a merge one select of w in place of three
-/// two-term interpolations and three selects, and `prepare` no longer interpolates the
-/// positions to the raster vertices (the measured effect is in `benches/README.md`).
-/// The error bound changes form (`tolerance::fast_phong_abs`): an error in Q scales p along its
-/// own ray, so V = -p / |p| keeps its direction, and L moves by |p| dQ / Q.
+/// The camera-relative position of a Phong sample in perspective, rebuilt from the sample's ray and
+/// its view depth w = 1 / Q (Q: the winning triangle's own plane, evaluated for its barycentrics in
+/// the merge anyway) instead of interpolated: `p = w d`, where `d` is the sample's ray scaled to
+/// unit view depth, `-back + ((2 X / wv - 1) / sx) right + ((1 - 2 Y / hv) / sy) up` at virtual
+/// raster (X, Y), the inverse of setup's projection (`View`). In exact arithmetic it is the same
+/// point as the perspective-correct interpolation of the vertices' positions
+/// (docs/conventions.md#shading-modes), for a merge one select of w in place of three two-term
+/// interpolations and three selects, and `prepare` no longer interpolates the positions to the
+/// raster vertices (the measured effect is in `benches/README.md`). The error bound changes form
+/// (`tolerance::fast_phong_abs`): an error in Q scales p along its own ray, so V = -p / |p| keeps
+/// its direction, and L moves by |p| dQ / Q.
 ///
 /// w is clamped to [near, far]: the view depths a clipped triangle's vertices have (up to the
 /// clipper's rounding), so a sample that snapping covers just outside its triangle, where the
@@ -1970,10 +1971,11 @@ fn opaque<T>(p: *mut T) -> *mut T {
 mod tests {
     use super::*;
 
-    /// `Rays::at` is setup's projection inverted: each lane's position lies at view depth w
-    /// and projects (in f64, SPEC section 2) to its sample, for several tiles, runs and sample
-    /// passes; a depth outside [near, far] (what snapping can extrapolate just outside a
-    /// triangle: zero, negative, infinite) gives the position at the nearer bound, finite.
+    /// `Rays::at` is setup's projection inverted: each lane's position lies at view depth w and
+    /// projects (in f64, docs/conventions.md#camera-and-view-space) to its sample, for several
+    /// tiles, runs and sample passes; a depth outside [near, far] (what snapping can extrapolate
+    /// just outside a triangle: zero, negative, infinite) gives the position at the nearer bound,
+    /// finite.
     #[test]
     fn rays_invert_the_projection_and_keep_depths_between_the_clip_planes() {
         // A lane's position carries four f32 roundings of |q| (the ray's base narrowed from f64,

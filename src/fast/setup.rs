@@ -3,26 +3,27 @@
 //! - **Camera-relative.** Positions reach f32 only after the eye is subtracted in f64
 //!   (`(P - eye) as f32`), so a scene translated 1e5 from the origin loses nothing: f32's relative
 //!   precision applies to distances from the eye, not from the world origin.
-//! - **Homogeneous clipping** against the near and far planes (SPEC section 2) and a guard band
-//!   (below), Sutherland-Hodgman on the homogeneous vertex (x, y, depth, w). An intersection on an
-//!   edge is always computed from the inside vertex toward the outside one, so two triangles that
-//!   share an edge get the very same new vertex and stay watertight.
+//! - **Homogeneous clipping** against the near and far planes (docs/conventions.md#clipping) and a
+//!   guard band (below), Sutherland-Hodgman on the homogeneous vertex (x, y, depth, w). An
+//!   intersection on an edge is always computed from the inside vertex toward the outside one, so
+//!   two triangles that share an edge get the very same new vertex and stay watertight.
 //! - **Guard band.** x and y are clipped only where raster coordinates would leave
 //!   +-[`GUARD_PX`] (virtual pixels), far outside any image: huge triangles are clipped where it
 //!   cannot change coverage, and snapped coordinates stay below 2^29, so every edge-function
 //!   product fits an i64 (2 * 2^30 * 2^30 = 2^61 < 2^63).
 //! - **Snapping** to 8 subpixel bits (1/256 pixel), as GPUs and llvmpipe do. A vertex snaps as a
 //!   function of its own coordinates only, so shared vertices stay shared.
-//! - **Orientation.** Both windings are drawn (SPEC section 3): a triangle of negative snapped
-//!   area has two vertices swapped. Zero snapped area draws nothing.
+//! - **Orientation.** Both windings are drawn (docs/conventions.md#coverage-and-the-top-left-rule):
+//!   a triangle of negative snapped area has two vertices swapped. Zero snapped area draws nothing.
 //! - **Interpolation planes** (screen-linear Q = 1/w, U_i = lambda_i / w_i and a depth key) are
 //!   built in f64 from the *unsnapped* raster positions, so attributes carry f32 round-off but not
 //!   the 1/512-pixel snapping offset; for slivers whose unsnapped area is tiny or of the other
 //!   sign the snapped positions are used instead.
 //!
 //! Multi-sampling (`samples_per_pixel` = k^2): raster space is a virtual image k times wider and
-//! higher, whose sample centres are exactly the k x k stratified grid of SPEC section 1; pass
-//! (i, j) of a pixel tile evaluates virtual sample (x k + i, y k + j).
+//! higher, whose sample centres are exactly the k x k stratified grid of
+//! docs/conventions.md#raster-space-and-pixel-centres; pass (i, j) of a pixel tile evaluates
+//! virtual sample (x k + i, y k + j).
 
 use super::raster::SourceTri;
 use crate::scene::{Camera, Projection, Shading};
@@ -241,7 +242,7 @@ pub struct RasterTri {
     /// The source triangle's shading mode (here so that the tiles need not read the source
     /// triangle to learn that a flat one needs no interpolation).
     pub mode: Shading,
-    /// Faces the eye: the SPEC face normal (P1 - P3) x (P2 - P3) points toward it, i.e. the
+    /// Faces the eye: the face normal (P1 - P3) x (P2 - P3) points toward it, i.e. the
     /// triangle winds counter-clockwise on screen (y up), negatively in y-down raster space.
     /// Both windings are drawn alike; the tiles use this to rasterize likely occluders first
     /// (see `raster`). The one exception: setup drops the back faces of a source triangle whose
@@ -939,8 +940,8 @@ fn front(view: &View, sources: &[SourceTri], n: usize) -> Front {
 
 /// [`front`] with AVX2 instructions: the same IEEE operations in the same order (no fused
 /// multiply-adds), so the same bits (the unit test compares the two). It restates, lane-wise,
-/// `View::clip`, `View::planes`, `View::outcode` and `round_small` (through [`round4`]): a
-/// change to those must be made here too, and the unit tests fail until it is. Written out because LLVM
+/// `View::clip`, `View::planes`, `View::outcode` and `round_small` (through [`round4`]): a change
+/// to those must be made here too, and the unit tests fail until it is. Written out because LLVM
 /// compiled the lane-wise form of these steps largely scalar: the clip coordinates and outcodes one
 /// vertex at a time, the saturating float-to-int casts of the snapping one lane at a time.
 ///

@@ -1,13 +1,13 @@
 //! Eight lanes at a time: the value types the rasterizer and the shading kernels compute with.
 //!
-//! [`F8`] (eight f32), [`I8`] (eight i64, for the integer edge functions) and [`M8`] (a lane
-//! mask) are plain arrays with lane-wise operations written as simple loops. The float, mask and
-//! vector types are generic in their lane count ([`Fx`], [`Mx`], [`Vx`]; `F8` is `Fx<8>`), so
-//! that the shading kernel can also run 16 lanes at once (two registers per value). They are compiled
-//! twice: once inside a `#[target_feature(enable = "avx2,fma")]` function, where LLVM turns each
-//! loop into one 256-bit instruction, and once for the baseline target (the portable fallback).
-//! [`Isa::detect`] picks one at run time. Both builds perform the same IEEE operations in the
-//! same order (Rust never contracts `a * b + c` into an FMA), so the two paths give bit-identical
+//! [`F8`] (eight f32), [`I8`] (eight i64, for the integer edge functions) and [`M8`] (a lane mask)
+//! are plain arrays with lane-wise operations written as simple loops. The float, mask and vector
+//! types are generic in their lane count ([`Fx`], [`Mx`], [`Vx`]; `F8` is `Fx<8>`), so that the
+//! shading kernel can also run 16 lanes at once (two registers per value). They are compiled twice:
+//! once inside a `#[target_feature(enable = "avx2,fma")]` function, where LLVM turns each loop into
+//! one 256-bit instruction, and once for the baseline target (the portable fallback).
+//! [`Isa::detect`] picks one at run time. Both builds perform the same IEEE operations in the same
+//! order (Rust never contracts `a * b + c` into an FMA), so the two paths give bit-identical
 //! images; the tests check this.
 //!
 //! `pow` is not a libm call (which would not vectorise). An integer exponent up to
@@ -345,9 +345,10 @@ impl<const N: usize> Fx<N> {
         Fx(r)
     }
 
-    /// `max(0, x)^n` with the base capped at 1, 0 for x <= 0 whatever n (SPEC section 4: no
-    /// 0^0 = 1 at the clamp). For an integer n up to [`INT_POW_MAX`] ([`int_exponent`]) by
-    /// repeated squaring; otherwise as exp2(n log2 x), where values below 2^-126 flush to 0.
+    /// `max(0, x)^n` with the base capped at 1, 0 for x <= 0 whatever n
+    /// (docs/conventions.md#illumination: no 0^0 = 1 at the clamp). For an integer n up to
+    /// [`INT_POW_MAX`] ([`int_exponent`]) by repeated squaring; otherwise as exp2(n log2 x), where
+    /// values below 2^-126 flush to 0.
     ///
     /// Squaring takes floor(log2 n) + popcount(n) multiplications ([`squaring_multiplications`])
     /// where log2 and exp2 take about fifty lane operations, one of them a division (counted in
@@ -648,7 +649,7 @@ mod tests {
             assert_eq!(int_exponent(n), want, "n = {n}");
         }
         // The squaring path's exact cases: 1^n = 1, x^0 = 1 and x^1 = x for x in (0, 1], and
-        // 0 for a base <= 0 (SPEC section 4) whatever n, as on the exp2 path.
+        // 0 for a base <= 0 (docs/conventions.md#illumination) whatever n, as on the exp2 path.
         let x = Fx([1.0, 0.37, 0.5, 1e-3, 0.0, -0.2, 2.0, f32::NAN]);
         assert_eq!(
             x.clamped_pow(0.0).0,

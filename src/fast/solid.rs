@@ -1,13 +1,14 @@
 //! Objects whose back faces can never be seen: the fast path's one piece of visibility
 //! knowledge beyond the z-buffer.
 //!
-//! SPEC section 3 draws both windings and culls nothing, and the fast path follows it: every
-//! triangle is rasterized. But for some objects and cameras, geometry alone says that no back
-//! face can ever be the nearest surface at a sample, and then drawing the back faces changes
-//! nothing (in exact arithmetic) and only costs time: for the 81,920-triangle sphere of the
-//! peer benchmark they are half the triangles. [`certify`] finds such objects once per scene
-//! ([`super::Prepared`]); each frame then checks the camera ([`super::setup::View::holds_ball`])
-//! and, where both hold, setup drops the object's back faces before binning.
+//! docs/conventions.md#coverage-and-the-top-left-rule draws both windings and culls nothing, and
+//! the fast path follows it: every triangle is rasterized. But for some objects and cameras,
+//! geometry alone says that no back face can ever be the nearest surface at a sample, and then
+//! drawing the back faces changes nothing (in exact arithmetic) and only costs time: for the
+//! 81,920-triangle sphere of the peer benchmark they are half the triangles. [`certify`] finds such
+//! objects once per scene ([`super::Prepared`]); each frame then checks the camera
+//! ([`super::setup::View::holds_ball`]) and, where both hold, setup drops the object's back faces
+//! before binning.
 //!
 //! ## The argument
 //!
@@ -20,12 +21,12 @@
 //!    with the margin [`STAR_MARGIN`]);
 //! 3. **of degree 1 around C**: the solid angles of the triangles seen from C sum to 4 pi.
 //!
-//! By 2, each triangle's radial projection from C onto the unit sphere is positively oriented.
-//! By 1, the triangles form a cycle, so every direction (off the projected edges) is covered by
-//! the same number of them, the degree, which 3 says is one. So each ray from C meets the surface
+//! By 2, each triangle's radial projection from C onto the unit sphere is positively oriented. By
+//! 1, the triangles form a cycle, so every direction (off the projected edges) is covered by the
+//! same number of them, the degree, which 3 says is one. So each ray from C meets the surface
 //! exactly once: the surface is the boundary of the star-shaped solid it encloses, with its front
-//! faces (SPEC's normal) outward, and it lies in the ball of [`Solid::radius`] around C (a ball is
-//! convex and holds the vertices).
+//! faces (the face normal) outward, and it lies in the ball of [`Solid::radius`] around C (a ball
+//! is convex and holds the vertices).
 //!
 //! A view ray that starts outside that solid enters it before it can leave it. Entering crosses a
 //! front face (the ray runs against the outward normal), leaving crosses a back face, so along

@@ -1,7 +1,8 @@
-//! The camera of SPEC section 2: `look_at(eye, target, up)` as gluLookAt, a perspective
-//! (gluPerspective) or orthographic projection, and the NDC-to-raster map with y down.
+//! The camera of docs/conventions.md#camera-and-view-space: `look_at(eye, target, up)` as
+//! gluLookAt, a perspective (gluPerspective) or orthographic projection, and the NDC-to-raster map
+//! with y down.
 //!
-//! Conventions, exactly as the SPEC fixes them:
+//! Conventions, exactly as docs/conventions.md#camera-and-view-space fixes them:
 //! - view space: right-handed, the camera looks down -Z, +Y up; view depth d = -z_view;
 //! - `fov_y_deg` is the full vertical angle, aspect = width / height;
 //! - homogeneous clip coordinates: X = x_view / half_w, Y = y_view / half_h and W = d

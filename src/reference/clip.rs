@@ -1,5 +1,5 @@
-//! Clipping of convex polygons in view space against the near and far planes (SPEC section 2)
-//! and a guard band, before projection.
+//! Clipping of convex polygons in view space against the near and far planes
+//! (docs/conventions.md#clipping) and a guard band, before projection.
 //!
 //! Near clipping is what makes projection safe: after it every vertex has view depth >= near > 0
 //! (perspective), so nothing behind the eye ever projects. The guard band (|X| <= G W,

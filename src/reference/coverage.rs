@@ -1,4 +1,5 @@
-//! Exact coverage (SPEC section 3): which sample positions a raster-space triangle covers.
+//! Exact coverage (docs/conventions.md#coverage-and-the-top-left-rule): which sample positions a
+//! raster-space triangle covers.
 //!
 //! A sample is covered if it lies strictly inside the triangle, or exactly on a *top* edge
 //! (horizontal, triangle below it, y down) or a *left* edge (triangle to its right). Both

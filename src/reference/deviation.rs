@@ -1,4 +1,4 @@
-//! The mistake catalogue (SPEC section 10): named deviations from the correct model that the
+//! The mistake catalogue (docs/mistakes.md): named deviations from the correct model that the
 //! reference can be asked to commit on purpose, so the grader can render a mistake and match a
 //! student's image or numbers against it.
 //!
@@ -22,7 +22,7 @@ macro_rules! deviations {
             /// Every deviation, in catalogue order.
             pub const ALL: &'static [Deviation] = &[$(Deviation::$variant,)*];
 
-            /// The diagnosis ID of SPEC section 10.
+            /// The diagnosis ID of docs/mistakes.md.
             pub fn id(self) -> &'static str {
                 match self { $(Deviation::$variant => $id,)* }
             }

@@ -1,4 +1,5 @@
-//! The Phong illumination model of SPEC section 4, in f64, with its full breakdown.
+//! The Phong illumination model of docs/conventions.md#illumination, in f64, with its full
+//! breakdown.
 //!
 //! ```text
 //! I_c = Ka_c Ia_c + sum_i att_i Ii_c ( Kd_c max(0, N.L_i) + Ks_c spec_i [N.L_i > 0] )

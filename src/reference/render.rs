@@ -31,7 +31,7 @@
 //! triangle list, never on the strip cut or the thread count, so the image is bit-identical for
 //! any `RAYON_NUM_THREADS`.
 //!
-//! Deviations implemented here (SPEC section 10): `affine_interpolation` (screen-space
+//! Deviations implemented here (docs/mistakes.md): `affine_interpolation` (screen-space
 //! barycentrics for positions, normals and colours; depth stays correct, as a z-buffer's does),
 //! `pixel_corner_sampling` (the whole sample grid shifted by (-0.5, -0.5) px, so with k = 1 the
 //! sample of pixel (x, y) is (x, y)), `y_flipped` (the finished image upside down), and, through

@@ -1,5 +1,5 @@
-//! The three shading modes of SPEC section 5, in f64, evaluated at a point of a source triangle
-//! given by its barycentric coordinates.
+//! The three shading modes of docs/conventions.md#shading-modes, in f64, evaluated at a point of a
+//! source triangle given by its barycentric coordinates.
 //!
 //! - **Flat**: one evaluation per triangle, at the centroid with the face normal, or with
 //!   `flat_color = "provoking_vertex"` at the last vertex with its vertex normal (GL_FLAT).

@@ -112,7 +112,8 @@ fn lighting(lights: &[Light], eye: DVec3, spec: SpecularModel) -> Lighting<'_> {
     }
 }
 
-/// SPEC section 4 in double-double for one light (grey, no attenuation): (diffuse, specular).
+/// docs/conventions.md#illumination in double-double for one light (grey, no attenuation):
+/// (diffuse, specular).
 pub fn dd_terms(
     light: &Light,
     eye: DVec3,

@@ -82,13 +82,13 @@ pub fn with_triangles(mut s: Scene, tris: Vec<Triangle>) -> Scene {
 }
 
 /// An icosphere of radius `r` at `c`: 20 * 4^subdiv triangles, smooth unit normals, outward
-/// counter-clockwise faces (SPEC face normal (P1 - P3) x (P2 - P3) points out).
+/// counter-clockwise faces (face normal (P1 - P3) x (P2 - P3) points out).
 pub fn icosphere(subdiv: u32, c: DVec3, r: f64, shading: Shading) -> Vec<Triangle> {
     let (v, f) = phong_oracle::bench::scenes::icosphere(subdiv);
     f.iter()
         .map(|&[a, b, cc]| {
-            // The base faces are counter-clockwise seen from outside for (a, b, c); SPEC's
-            // normal (P1 - P3) x (P2 - P3) of (a, b, c) is the same orientation.
+            // The base faces are counter-clockwise seen from outside for (a, b, c); the
+            // conventions' normal (P1 - P3) x (P2 - P3) of (a, b, c) is the same orientation.
             let p = [c + v[a] * r, c + v[b] * r, c + v[cc] * r];
             Triangle {
                 p,
@@ -128,8 +128,8 @@ pub fn sphere_scene(subdiv: u32, size: u32, shading: Shading) -> Scene {
 use glam::DVec2;
 use phong_oracle::scene::{Camera, Projection};
 
-/// SPEC section 2 in f64, written again here so that coverage checks do not trust the code
-/// they check.
+/// docs/conventions.md#camera-and-view-space in f64, written again here so that coverage checks do
+/// not trust the code they check.
 pub struct ExactCam {
     eye: DVec3,
     r: DVec3,
@@ -259,10 +259,10 @@ pub fn inside(poly: &[DVec2], s: DVec2) -> (bool, f64) {
     (pos || neg, dist)
 }
 
-/// The exact coverage check of SPEC section 3 against `counts` (one sample per pixel): every
-/// sample farther than the slack (tolerance::fast_coverage_slack_px) from every edge must be
-/// covered by exactly as many triangles as exact arithmetic says; `at_most` bounds every count
-/// (1 for a tiling: no double coverage anywhere, even at edges).
+/// The exact coverage check of docs/conventions.md#coverage-and-the-top-left-rule against `counts`
+/// (one sample per pixel): every sample farther than the slack (tolerance::fast_coverage_slack_px)
+/// from every edge must be covered by exactly as many triangles as exact arithmetic says; `at_most`
+/// bounds every count (1 for a tiling: no double coverage anywhere, even at edges).
 pub fn check_coverage(scene: &Scene, counts: &[u32], at_most: u32) -> Result<usize, String> {
     let cam = ExactCam::new(&scene.camera);
     let polys: Vec<Vec<DVec2>> = scene

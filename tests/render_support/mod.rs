@@ -1,5 +1,6 @@
-//! Shared helpers of the `render_*` tests: scenes from TOML text, an independent closed-form
-//! Phong evaluation (SPEC section 4 written out again, not the library's), bounded asserts.
+//! Shared helpers of the `render_*` tests: scenes from TOML text, an independent closed-form Phong
+//! evaluation (docs/conventions.md#illumination written out again, not the library's), bounded
+//! asserts.
 #![allow(dead_code)]
 
 use glam::DVec3;
@@ -40,8 +41,9 @@ pub enum L {
     Directional(DVec3, f64),
 }
 
-/// SPEC section 4, grey, scalar coefficients, R.V specular, clamped: written independently of
-/// `phong_oracle::reference::illumination`. The arguments are the formula's symbols, in order.
+/// docs/conventions.md#illumination, grey, scalar coefficients, R.V specular, clamped: written
+/// independently of `phong_oracle::reference::illumination`. The arguments are the formula's
+/// symbols, in order.
 #[allow(clippy::too_many_arguments)]
 pub fn phong(
     p: DVec3,

@@ -1,10 +1,10 @@
 //! Building the tree, iteratively, in the textbook order or with a splitter heuristic.
 //!
-//! The textbook build (SPEC section 6): take the first polygon of the list as the node; every
-//! other polygon, in list order, goes to the front list, the back list, joins the node (coplanar)
-//! or is split into a front part and a back part that take its place in the two lists; recurse
-//! on the front and back lists. Here the recursion is a loop over an explicit stack of jobs, so a
-//! 100,000-deep tree (a convex mesh) needs no call stack.
+//! The textbook build (docs/conventions.md#bsp-trees): take the first polygon of the list as the
+//! node; every other polygon, in list order, goes to the front list, the back list, joins the node
+//! (coplanar) or is split into a front part and a back part that take its place in the two lists;
+//! recurse on the front and back lists. Here the recursion is a loop over an explicit stack of
+//! jobs, so a 100,000-deep tree (a convex mesh) needs no call stack.
 //!
 //! Speed: a convex mesh in textbook order is a chain (every polygon lies behind every other's
 //! plane), so the naive build classifies n^2/2 polygons. Lists are therefore kept as a hierarchy
@@ -30,7 +30,7 @@ use crate::tolerance::BSP_BOX_MARGIN_REL;
 /// How the node of each list is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum BuildOrder {
-    /// The first polygon of the remaining list (SPEC section 6, the tutorial's).
+    /// The first polygon of the remaining list (docs/conventions.md#bsp-trees, the tutorial's).
     #[default]
     Textbook,
     /// The best of a few candidates: fewer splits and better balance (smaller depth).

@@ -1,4 +1,5 @@
-//! BSP trees (SPEC section 6): built once in object space, traversed back to front for any eye.
+//! BSP trees (docs/conventions.md#bsp-trees): built once in object space, traversed back to front
+//! for any eye.
 //!
 //! What this module promises:
 //! - **Build** ([`Tree::build`]): the textbook order by default (the first polygon of the
@@ -17,13 +18,13 @@
 //! - The same code runs 3D polygons ([`glam::DVec3`]) and the 2D segments of textbook exercises
 //!   ([`glam::DVec2`], [`segments`]).
 //!
-//! Choices where the SPEC is silent:
+//! Choices the conventions leave open (docs/conventions.md#bsp-trees):
 //! - Depth counts nodes: an empty tree has depth 0, a single node depth 1, a chain of n nodes n.
 //! - A fragment's plane is its source polygon's plane (computed once from the input vertices),
 //!   never recomputed from the fragment's rounded vertices.
 //! - The eye is classified with the same thick plane, widened for an eye far outside the scene
 //!   (thickness relative to max(scene size, |eye|)), so an eye typed exactly on a node's line is
-//!   "on" and takes the second branch, as SPEC section 6 says.
+//!   "on" and takes the second branch, as docs/conventions.md#bsp-trees says.
 
 pub mod build;
 pub mod plane;

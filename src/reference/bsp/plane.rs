@@ -1,9 +1,9 @@
 //! Planes (lines in 2D) and thick-plane classification.
 //!
-//! A [`Plane`] is the set of points x with `normal . x = offset`, `normal` a unit vector pointing to
-//! the *front* side (SPEC section 6: the side the face normal points to; in 2D the left of a -> b).
-//! Classification is thick: a point whose computed signed distance lies within the thickness
-//! `eps` is *on* the plane. The thickness is [`thickness`] of the scene size, see
+//! A [`Plane`] is the set of points x with `normal . x = offset`, `normal` a unit vector pointing
+//! to the *front* side (docs/conventions.md#bsp-trees: the side the face normal points to; in 2D
+//! the left of a -> b). Classification is thick: a point whose computed signed distance lies within
+//! the thickness `eps` is *on* the plane. The thickness is [`thickness`] of the scene size, see
 //! [`crate::tolerance::BSP_PLANE_THICKNESS_REL`] for why that value.
 //!
 //! The same code serves 3D polygons and 2D segments through the small [`Point`] trait, so the
@@ -41,8 +41,8 @@ pub trait Point: Copy + PartialEq + fmt::Debug + Send + Sync + 'static {
     fn coords(self) -> Vec<f64>;
     fn is_finite(self) -> bool;
     /// The supporting plane of a convex polygon (3D) or segment (2D) given by its vertices in
-    /// order, front side as SPEC section 6; `None` when there is none (zero area or length, fewer
-    /// than 3 (3D) / 2 (2D) vertices, non-finite input).
+    /// order, front side as docs/conventions.md#bsp-trees; `None` when there is none (zero area or
+    /// length, fewer than 3 (3D) / 2 (2D) vertices, non-finite input).
     fn plane_through(vertices: &[Self]) -> Option<Plane<Self>>;
 }
 
@@ -89,14 +89,15 @@ impl Point for DVec3 {
         let normal = if v.len() == 3 {
             // The cross product of the two edges at the vertex opposite the longest edge (the best
             // conditioned of the three equal-in-exact-arithmetic forms): (P1-P3)x(P2-P3) =
-            // (P2-P1)x(P3-P1) = (P3-P2)x(P1-P2), SPEC section 5's orientation.
+            // (P2-P1)x(P3-P1) = (P3-P2)x(P1-P2), the face normal's orientation
+            // (docs/conventions.md#shading-modes).
             let len = |i: usize| (v[(i + 1) % 3] - v[(i + 2) % 3]).length_squared();
             let pivot = (0..3)
                 .max_by(|&a, &b| len(a).total_cmp(&len(b)))
                 .unwrap_or(2);
-            // Whether there is a plane at all is decided by SPEC's own formula, as
-            // `Triangle::face_normal` does, so the BSP skips exactly the triangles the renderers
-            // draw nothing for.
+            // Whether there is a plane at all is decided by the face normal's own formula
+            // (docs/conventions.md#shading-modes), as `Triangle::face_normal` does, so the BSP
+            // skips exactly the triangles the renderers draw nothing for.
             let spec = (v[0] - v[2]).cross(v[1] - v[2]);
             if spec == DVec3::ZERO {
                 return None;

@@ -1,7 +1,7 @@
-//! The 2D form of textbook exercises (SPEC section 6): `[[segment]]`s named by the file, in list
-//! order, each with its front on the left of a -> b (normal (-(b-a).y, (b-a).x)). The tree is the
-//! same generic [`Tree`] the 3D scenes use, over [`glam::DVec2`]; a split segment's parts keep its
-//! direction, so each part's front is still the left of its own a -> b.
+//! The 2D form of textbook exercises (docs/conventions.md#bsp-trees): `[[segment]]`s named by the
+//! file, in list order, each with its front on the left of a -> b (normal (-(b-a).y, (b-a).x)). The
+//! tree is the same generic [`Tree`] the 3D scenes use, over [`glam::DVec2`]; a split segment's
+//! parts keep its direction, so each part's front is still the left of its own a -> b.
 
 use super::{BuildOrder, InputPolygon, Tree};
 use crate::scene::SegmentScene;

@@ -6,8 +6,8 @@
 //! ```
 //!
 //! "In front" is strictly in front of the thick plane; an eye behind or *on* the plane takes the
-//! second branch (SPEC section 6). DrawPoly of a node draws its fragments in order: the splitter,
-//! then the coplanar fragments that joined it.
+//! second branch (docs/conventions.md#bsp-trees). DrawPoly of a node draws its fragments in order:
+//! the splitter, then the coplanar fragments that joined it.
 //!
 //! The trace ([`Tree::trace`]) writes the recursion out the way the tutorial works it on the
 //! board: the first line is the expansion of DrawTree at the root (`behind(0) 0 front(0)`), and
