@@ -3,7 +3,8 @@
 
     python3 scripts/read_scene_json.py SCENE.json     # prints a short summary
 
-A starting point for renderer authors; the format is described in docs/scene.schema.json.
+A starting point for renderer authors; the format is described in docs/scene-json.md and
+docs/scene.schema.json.
 """
 import json
 import sys

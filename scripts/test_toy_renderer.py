@@ -5,7 +5,8 @@
 
 Expected values are derived by hand in the comments. The scenes are built here from eye, target,
 up and the projection's parameters with the textbook matrices (gluLookAt, gluPerspective,
-glOrtho, the viewport map of docs/conventions.md section 2), as `phong-oracle export` writes them.
+glOrtho, and the viewport map of docs/conventions.md#raster-space-and-pixel-centres), as
+`phong-oracle export` writes them (docs/scene-json.md).
 """
 
 import json

@@ -3,7 +3,7 @@
 
     python3 scripts/toy_renderer.py SCENE.json OUT.png [--bug NAME ...] [--format png|pfm]
 
-It reads the scene that `phong-oracle export SCENE --json` writes (docs/scene.schema.json) and
+It reads the scene that `phong-oracle export SCENE --json` writes (docs/scene-json.md) and
 renders it with the conventions of docs/conventions.md, sharing no code with the oracle, so that
 `phong-oracle check` can be tested against a renderer written the way a student would write one.
 `--bug NAME` switches on a classic mistake (see BUGS below); several may be given.
