@@ -6,7 +6,8 @@
 It reads the scene that `phong-oracle export SCENE --json` writes (docs/scene-json.md) and
 renders it with the conventions of docs/conventions.md, sharing no code with the oracle, so that
 `phong-oracle check` can be tested against a renderer written the way a student would write one.
-`--bug NAME` switches on a classic mistake (see BUGS below); several may be given.
+`--bug NAME` switches on a classic mistake (see BUGS below); several may be given. `--format`
+defaults to pfm when OUT ends in .pfm, else png.
 
 Pipeline, per triangle in the order of the JSON `triangles` array:
   1. world -> view -> clip space with the scene's own view and projection matrices;
@@ -614,9 +615,12 @@ def main(argv=None):
     parser.add_argument("out", help="output image")
     parser.add_argument("--bug", action="append", default=[], choices=sorted(BUGS),
                         metavar="NAME", help="switch on a mistake: " + ", ".join(sorted(BUGS)))
-    parser.add_argument("--format", choices=("png", "pfm"), default="png")
+    parser.add_argument("--format", choices=("png", "pfm"),
+                        help="output format (default: pfm if OUT ends in .pfm, else png)")
     args = parser.parse_args(argv)   # a bad argument exits with status 2
     bugs = set(args.bug)
+    if args.format is None:
+        args.format = "pfm" if args.out.lower().endswith(".pfm") else "png"
     try:
         scene = load_scene(args.scene)
         kinds = [light["kind"] for light in scene["lights"]]
