@@ -618,6 +618,65 @@ pub const PYRENDER_INTERIOR: f64 = DIFF_FAIL_LINEAR_PNG;
 /// tighter on interior samples; this gate asks that no difference be visible in an 8-bit image.
 pub const FAST_REPORT_GATE: f64 = DIFF_FAIL_LINEAR_PNG;
 
+// ---- grading policy ----
+
+/// Slope of the error-based partial credit of an image task (`credit = "error"`), percent of the
+/// task's points lost per percent of mean absolute difference. The score is
+/// `max(0, 100 - slope * d) %` of the points, d = the mean absolute difference over every pixel
+/// and R, G, B in percent of the 8-bit range (255 codes), each pixel taking its best match within
+/// the edge tolerance. 10 is the rule of GMU's graphics101 autograders ("boost differences by an
+/// extra 10x, since pixels may be subtly different"): an image whose every channel is off by 10 %
+/// of the range scores 0; a correct 8-bit image (d <= 0.2 %, half a code) scores >= 98 %.
+/// Unitless (percent per percent); an assignment may set another slope (`credit_slope`).
+pub const GRADE_ERROR_CREDIT_SLOPE: f64 = 10.0;
+
+/// Slack beyond the largest uncompressed PNG of an image task's size, bytes (1 MiB): what a file
+/// may carry besides its pixels (an embedded ICC profile, a few KiB to ~0.5 MiB for the largest
+/// common ones; text chunks written by image editors). See [`png_max_bytes`].
+pub const PNG_ANCILLARY_SLACK_BYTES: u64 = 1 << 20;
+
+/// The largest PNG file a submission of `width` x `height` pixels may be, bytes: beyond it the
+/// file holds something else (or a decompression bomb's padding) and is refused before decoding.
+///
+/// Derivation: the largest pixel data a PNG can hold is 16-bit RGBA, 8 bytes a pixel, plus one
+/// filter byte a row: (8 w + 1) h. Stored (uncompressed) deflate blocks add 5 bytes per 65,535
+/// and zlib 6; chunks add 12 bytes each (a writer splitting IDAT into 8 KiB chunks adds 12 per
+/// 8,192 bytes, 0.15 %). A 1 % margin covers the block and chunk overheads together; the
+/// signature, IHDR and IEND are 57 bytes; [`PNG_ANCILLARY_SLACK_BYTES`] the rest.
+pub const fn png_max_bytes(width: u32, height: u32) -> u64 {
+    let raw = (8 * width as u64 + 1) * height as u64;
+    raw + raw / 100 + 57 + PNG_ANCILLARY_SLACK_BYTES
+}
+
+/// The largest text submission (an answers file, a BSP order), bytes (1 MiB). An answers file
+/// holds four values of at most three numbers (under 200 bytes written out); a BSP order of the
+/// largest tree `bsp --trace` prints (500 nodes, names of split fragments up to ~10 characters)
+/// is under 6 KB. 1 MiB is 5,000 times that and still cheap to read: a larger file is not an
+/// answer.
+pub const TEXT_SUBMISSION_MAX_BYTES: u64 = 1 << 20;
+
+/// How deep `grade submission` looks for an expected file below the upload's top folder
+/// (folders). A student who zips the folder holding the files instead of the files adds one
+/// level (Gradescope unpacks the zip into `submission/`); a GitHub upload of a repository with
+/// the images under `out/` or `build/images/` adds two or three. Deeper is not a layout, and a
+/// cost bound on hostile uploads.
+pub const SUBMISSION_SEARCH_DEPTH: usize = 4;
+
+/// The most directory entries `grade submission` reads while looking for expected files (a cost
+/// bound: a repository upload with a `node_modules` or `target` folder holds 10^5 files; 20,000
+/// entries take ~10 ms to list).
+pub const SUBMISSION_SEARCH_ENTRIES: usize = 20_000;
+
+/// The default time limit of the student's renderer on one scene (`[render] timeout`), seconds.
+/// Gradescope stops an autograder after 10 minutes by default (its setting allows up to 40); an
+/// assignment with a handful of scenes at 60 s each stays inside it, and a student renderer that
+/// draws a few thousand triangles at 256 x 256 in Python takes seconds, not minutes.
+pub const RENDER_TIMEOUT_SECONDS: f64 = 60.0;
+
+/// How much of the student renderer's stderr the report quotes, bytes (the end of it: where the
+/// error usually is). Gradescope shows test outputs of up to ~1 MB, but a student reads a screen.
+pub const RENDER_LOG_TAIL_BYTES: usize = 2_000;
+
 #[cfg(test)]
 mod tests {
     use super::*;

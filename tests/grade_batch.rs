@@ -110,68 +110,18 @@ fn test_of<'a>(r: &'a Value, task: &str) -> &'a Value {
         .unwrap_or_else(|| panic!("no test {task} in {r}"))
 }
 
-/// Gradescope's results.json schema (the fields its autograder reads): top-level score,
-/// max_score, output, tests[]; each test name, score, max_score, status, output, visibility.
+/// Gradescope's results.json: `gradescope/results.schema.json` (the documented fields only),
+/// the totals, and the test's status against its score.
 fn validate_gradescope(r: &Value, who: &str) {
-    let obj = r.as_object().unwrap();
-    for key in ["score", "max_score"] {
-        assert!(
-            obj[key].is_f64() || obj[key].is_u64(),
-            "{who}: {key} not a number: {r}"
-        );
-    }
-    assert!(obj["output"].is_string(), "{who}");
-    let tests = obj["tests"].as_array().unwrap();
-    assert!(!tests.is_empty(), "{who}");
-    let mut sum = 0.0;
-    let mut max = 0.0;
-    for t in tests {
-        let t = t.as_object().unwrap();
-        let keys: Vec<&str> = t.keys().map(String::as_str).collect();
-        for k in [
-            "name",
-            "score",
-            "max_score",
-            "status",
-            "output",
-            "visibility",
-        ] {
-            assert!(keys.contains(&k), "{who}: test without {k}: {t:?}");
-        }
-        for k in &keys {
-            assert!(
-                [
-                    "name",
-                    "score",
-                    "max_score",
-                    "status",
-                    "output",
-                    "visibility",
-                    "number",
-                    "tags"
-                ]
-                .contains(k),
-                "{who}: a field Gradescope does not know: {k}"
-            );
-        }
-        assert!(t["name"].is_string() && t["output"].is_string());
-        let (s, m) = (
-            t["score"].as_f64().unwrap(),
-            t["max_score"].as_f64().unwrap(),
-        );
-        assert!((0.0..=m).contains(&s), "{who}: score {s} of {m}");
-        assert!(["passed", "failed"].contains(&t["status"].as_str().unwrap()));
-        assert!(
-            ["hidden", "after_due_date", "after_published", "visible"]
-                .contains(&t["visibility"].as_str().unwrap())
-        );
-        assert_eq!(t["status"] == "passed", s >= m, "{who}: status vs score");
-        sum += s;
-        max += m;
-    }
-    // Exact: the same additions in the same order.
-    assert_eq!(obj["score"].as_f64().unwrap(), sum, "{who}");
-    assert_eq!(obj["max_score"].as_f64().unwrap(), max, "{who}");
+    grade_support::schema::validate_results(r, who);
+    assert!(!r["tests"].as_array().unwrap().is_empty(), "{who}");
+    let max: f64 = r["tests"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["max_score"].as_f64().unwrap())
+        .sum();
+    assert_eq!(r["extra_data"]["max_score"].as_f64().unwrap(), max, "{who}");
 }
 
 #[test]
@@ -276,11 +226,7 @@ fn batch_grades_the_fixture_class() {
     // The bad submissions: zero with a clear message naming the file.
     for (who, task, words) in [
         ("frank", "sphere", &["sphere.png", "missing"][..]),
-        (
-            "grace",
-            "sphere",
-            &["size mismatch", "96 x 96", "64 x 64"][..],
-        ),
+        ("grace", "sphere", &["is 64 x 64 pixels", "96 x 96"][..]),
         ("heidi", "sphere", &["sphere.png", "not a valid PNG"][..]),
         ("heidi", "cube", &["cube.png", "not a valid PNG"][..]),
         ("heidi", "tutorial", &["answers.toml:1"][..]),

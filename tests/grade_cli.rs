@@ -89,7 +89,7 @@ fn mistaken_image_fails_with_exit_1_and_writes_reports() {
     assert!(j["diagnosis"]["candidates"].as_array().unwrap().len() > 10);
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&gs).unwrap()).unwrap();
     assert_eq!(r["tests"][0]["status"], "failed");
-    assert_eq!(r["max_score"], 10.0);
+    assert_eq!(r["extra_data"]["max_score"], 10.0);
     let page = std::fs::read_to_string(&html).unwrap();
     // Reference, submission, heat map and the diagnosed mistake's render, all embedded.
     assert_eq!(
@@ -299,5 +299,105 @@ fn grade_bsp_exit_codes_and_json() {
     for eye in ["1,2,3", "1,x"] {
         let o = run(&["grade", "bsp", s(&scene), "--eye", eye, "--order", "0"]);
         assert_eq!(o.status.code(), Some(2), "{eye}");
+    }
+}
+
+/// A correct PNG with an alpha of 0 everywhere (a student who never set alpha) passes with a
+/// warning, and no message contradicts the numbers; `--coverage-in-alpha` fails it with the
+/// reason.
+#[test]
+fn an_unset_alpha_channel_passes_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut img = image::open(class("submissions/alice/sphere.png"))
+        .unwrap()
+        .to_rgba8();
+    for p in img.pixels_mut() {
+        p.0[3] = 0;
+    }
+    let png = dir.path().join("sphere.png");
+    img.save(&png).unwrap();
+    let gs = dir.path().join("results.json");
+    let scene = class(SPHERE);
+    let args = [
+        "grade",
+        "image",
+        "--scene",
+        s(&scene),
+        s(&png),
+        "--gradescope",
+        s(&gs),
+    ];
+    let o = run(&args);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(out.starts_with("PASS"), "{out}");
+    assert!(out.contains("alpha channel is 0 at every pixel"), "{out}");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&gs).unwrap()).unwrap();
+    assert_eq!(r["tests"][0]["status"], "passed");
+    let o = run(&[&args[..], &["--coverage-in-alpha"]].concat());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("nothing is covered"), "{out}");
+    assert!(!out.contains("equals the correct render"), "{out}");
+}
+
+/// The options have the assignment file's names with hyphens; the old spellings still work, in
+/// `grade image` and in `diff`.
+#[test]
+fn options_have_one_vocabulary_and_the_old_spellings_still_work() {
+    let bob = class("submissions/bob/sphere.png");
+    for spelling in [
+        ["--fail-percent", "--hard-fail", "--allow-failures"],
+        ["--failpercent", "--hardfail", "--allowfailures"],
+    ] {
+        let o = run(&[
+            "grade",
+            "image",
+            "--scene",
+            s(&class(SPHERE)),
+            s(&bob),
+            spelling[0],
+            "100",
+            spelling[1],
+            "1",
+            spelling[2],
+            "3",
+            "--json",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{spelling:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let j = json(&o);
+        assert_eq!(j["comparison"]["thresholds"]["allowfailures"], 3, "{j}");
+    }
+    let alice = class("submissions/alice/sphere.png");
+    let o = run(&[
+        "diff",
+        s(&alice),
+        s(&bob),
+        "--fail-percent",
+        "100",
+        "--allow-failures",
+        "2",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let help = String::from_utf8_lossy(&run(&["grade", "image", "--help"]).stdout).into_owned();
+    for opt in [
+        "--fail-percent",
+        "--hard-fail",
+        "--allow-failures",
+        "--edge-tolerance",
+        "--coverage-in-alpha",
+        "failpercent",
+    ] {
+        assert!(help.contains(opt), "{opt} not in {help}");
     }
 }

@@ -310,3 +310,112 @@ fn print_effects() {
         }
     }
 }
+
+/// A correct image whose alpha is 0 everywhere (a student who never set alpha) passes with a
+/// warning: alpha is ignored unless the task grades coverage, and then it fails with the reason,
+/// never with "every pixel differs ... the submission equals the correct render".
+#[test]
+fn an_unset_alpha_is_ignored_with_a_warning_unless_coverage_is_graded() {
+    let rs = renders("fixtures/class/scenes/sphere_floor.toml");
+    let enc = rs.encoding();
+    let mut img = rs.codes(Deviations::NONE).decoded(enc);
+    for p in &mut img.pixels {
+        p[3] = 0.0;
+    }
+    let th = ImageThresholds::default();
+    let g = grade_image(&rs, &img, &th, 10.0).unwrap();
+    let s = g.summary();
+    assert!(g.pass && g.score == 10.0, "{s}");
+    assert!(
+        s.contains("Warning: The image's alpha channel is 0 at every pixel"),
+        "{s}"
+    );
+    assert!(s.starts_with("PASS (10/10 points). 0 of"), "{s}");
+    let cov = ImageThresholds {
+        coverage_in_alpha: true,
+        ..th
+    };
+    let g = grade_image(&rs, &img, &cov, 10.0).unwrap();
+    let s = g.summary();
+    assert!(!g.pass && g.score == 0.0, "{s}");
+    assert!(s.contains("nothing is covered"), "{s}");
+    assert!(s.contains("Coverage (alpha) differs"), "{s}");
+    assert!(!s.contains("equals the correct render"), "{s}");
+    // An opaque image carries no coverage either, when the scene has background.
+    let opaque = rs.codes(Deviations::NONE).decoded(enc);
+    let g = grade_image(&rs, &opaque, &cov, 10.0).unwrap();
+    assert!(!g.pass, "{}", g.summary());
+    assert!(
+        g.summary().contains("carries no coverage"),
+        "{}",
+        g.summary()
+    );
+    // The correct coverage passes.
+    let g = grade_image(&rs, &rs.reference(), &cov, 10.0).unwrap();
+    assert!(g.pass, "{}", g.summary());
+}
+
+/// Partial credit: bands give their fraction of the points when the image meets their looser
+/// rule, and the error rule gives max(0, 100 - 10 d) %, d = GMU's mean absolute difference.
+#[test]
+fn partial_credit_by_bands_and_by_error() {
+    use phong_oracle::grade::image::{Band, Credit, grade_image_with, mean_abs_percent};
+    let rs = renders("fixtures/class/scenes/sphere_floor.toml");
+    let enc = rs.encoding();
+    let th = ImageThresholds::default();
+    let reference = rs.codes(Deviations::NONE);
+    // A correct image with +/-3 codes of noise: fails the strict rule everywhere but is close.
+    let noisy = uniform_noise(&reference, 3, 7);
+    let img = noisy.decoded(enc);
+    let strict = grade_image(&rs, &img, &th, 10.0).unwrap();
+    assert!(!strict.pass);
+    let loose = ImageThresholds {
+        fail: Some(0.05),
+        ..th
+    };
+    let bands = Credit::Bands(vec![
+        Band {
+            credit: 0.25,
+            thresholds: ImageThresholds {
+                fail_percent: 100.0,
+                ..th
+            },
+        },
+        Band {
+            credit: 0.5,
+            thresholds: loose,
+        },
+    ]);
+    let g = grade_image_with(&rs, &img, &th, &bands, 10.0).unwrap();
+    assert_eq!(g.score, 5.0, "{}", g.summary());
+    assert!(
+        g.summary().contains("within the band of 50 %"),
+        "{}",
+        g.summary()
+    );
+    // A wrong image meets neither band's colour rule but the first's 100 %.
+    let wrong = rs.codes(Deviation::MissingSpecular.into()).decoded(enc);
+    let g = grade_image_with(&rs, &wrong, &th, &bands, 10.0).unwrap();
+    assert_eq!(g.score, 2.5, "{}", g.summary());
+    // The error rule.
+    let d = mean_abs_percent(&reference, &noisy, th.edge_tolerance);
+    assert!(d > 0.0 && d < 1.0, "{d}");
+    let g = grade_image_with(&rs, &img, &th, &Credit::Error { slope: 10.0 }, 10.0).unwrap();
+    let want = 10.0 * (100.0 - 10.0 * d) / 100.0;
+    assert!((g.score - want).abs() < 1e-9, "{} vs {want}", g.score);
+    assert_eq!(mean_abs_percent(&reference, &reference, 1), 0.0);
+    // Every channel 255 codes off scores 0 (floored).
+    let inverted = phong_oracle::grade::diagnosis::Codes {
+        rgb: reference.rgb.iter().map(|&c| 255 - c).collect(),
+        ..(*reference).clone()
+    };
+    let g = grade_image_with(
+        &rs,
+        &inverted.decoded(enc),
+        &th,
+        &Credit::Error { slope: 10.0 },
+        10.0,
+    )
+    .unwrap();
+    assert_eq!(g.score, 0.0);
+}

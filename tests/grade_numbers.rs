@@ -189,3 +189,78 @@ proptest! {
         prop_assert_eq!(g.diagnosis.mistake, None);
     }
 }
+
+/// A value of the wrong shape is reported in plain words with file, line and field, not in
+/// serde's ("data did not match any variant of untagged enum").
+#[test]
+fn answers_of_the_wrong_shape_are_explained_in_plain_words() {
+    for (text, line, field, words) in [
+        (
+            "ambient = 0.07\ntotal = [0.6, 0.6]\n",
+            2,
+            "total",
+            &["three numbers [r, g, b]", "found an array of 2 values"][..],
+        ),
+        (
+            "diffuse = \"0.44\"\n",
+            1,
+            "diffuse",
+            &["without quotes"][..],
+        ),
+        (
+            "specular = [0.1, \"x\", 0]\n",
+            1,
+            "specular",
+            &["second value", "a string"][..],
+        ),
+        ("ambient = true\n", 1, "ambient", &["a boolean"][..]),
+    ] {
+        let e = Answers::parse(text, Path::new("answers.toml")).unwrap_err();
+        let msg = e.to_string();
+        assert_eq!(e.line, Some(line), "{msg}");
+        assert_eq!(e.field.as_deref(), Some(field), "{msg}");
+        assert!(msg.starts_with(&format!("answers.toml:{line}")), "{msg}");
+        for w in words {
+            assert!(msg.contains(w), "{w:?} not in {msg}");
+        }
+        for jargon in ["untagged", "variant", "enum", "invalid type"] {
+            assert!(!msg.contains(jargon), "{msg}");
+        }
+    }
+}
+
+/// `grade numbers --gradescope` writes a zero with the reason when the answers file cannot be
+/// read, as `grade image` does (exit 2).
+#[test]
+fn a_malformed_answers_file_still_gets_results_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let answers = dir.path().join("answers.toml");
+    std::fs::write(&answers, "total = [0.6, 0.6]\n").unwrap();
+    let gs = dir.path().join("results.json");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_phong-oracle"))
+        .args(["grade", "numbers", "--scene"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/tutorial7.toml"))
+        .args(["--point", "0.333,1,1"])
+        .arg(&answers)
+        .arg("--gradescope")
+        .arg(&gs)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("answers.toml:1") && !stderr.contains("untagged"),
+        "{stderr}"
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&gs).unwrap()).unwrap();
+    assert_eq!(r["score"].as_f64(), Some(0.0));
+    assert_eq!(r["tests"][0]["status"], "failed");
+    assert!(
+        r["tests"][0]["output"]
+            .as_str()
+            .unwrap()
+            .contains("three numbers"),
+        "{r}"
+    );
+}

@@ -40,13 +40,23 @@ pub(crate) struct Args {
     #[arg(long, value_name = "A")]
     fail: Option<f64>,
     /// Percent of pixels allowed to fail.
-    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    #[arg(
+        long = "fail-percent",
+        visible_alias = "failpercent",
+        value_name = "P",
+        default_value_t = 0.0
+    )]
     failpercent: f64,
     /// Fail if any pixel differs by more than H (default: no hard limit).
-    #[arg(long, value_name = "H")]
+    #[arg(long = "hard-fail", visible_alias = "hardfail", value_name = "H")]
     hardfail: Option<f64>,
     /// Number of failed pixels always allowed.
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(
+        long = "allow-failures",
+        visible_alias = "allowfailures",
+        value_name = "N",
+        default_value_t = 0
+    )]
     allowfailures: usize,
     /// Forgive a failed pixel that matches within PX pixels in both directions.
     #[arg(long, value_name = "PX", default_value_t = 0)]

@@ -1,4 +1,8 @@
-//! `phong-oracle grade numbers|image|bsp|batch`.
+//! `phong-oracle grade numbers|image|bsp|batch|submission`.
+//!
+//! Option names are the assignment file's keys with hyphens (`--fail-percent` for
+//! `fail_percent`); the older spellings (`--failpercent`, `--hardfail`, `--allowfailures`) stay
+//! as aliases. `docs/grading.md` lists every option with its default.
 
 use super::{Outcome, args};
 use anyhow::{Context, bail};
@@ -29,6 +33,27 @@ enum What {
     Bsp(BspArgs),
     /// Grade a whole class: an assignment file and one folder per student.
     Batch(BatchArgs),
+    /// Grade one student's upload (Gradescope's layout) on an assignment: always writes
+    /// results.json; exit 0 all passed, 1 something failed, 2 the assignment is broken.
+    Submission(SubmissionArgs),
+}
+
+#[derive(clap::Args)]
+struct SubmissionArgs {
+    /// The assignment file (TOML: tasks with scene, kind, file, points, visibility, credit).
+    assignment: PathBuf,
+    /// The student's upload (Gradescope: /autograder/submission).
+    submission: PathBuf,
+    /// Where results.json goes (Gradescope: /autograder/results/results.json); its folder is
+    /// created if missing.
+    #[arg(long, value_name = "results.json")]
+    gradescope: PathBuf,
+    /// Also write a self-contained HTML report here.
+    #[arg(long)]
+    html: Option<PathBuf>,
+    /// Print results.json on stdout too.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -67,17 +92,20 @@ struct ImageArgs {
     #[arg(long)]
     fail: Option<f64>,
     /// Percent of pixels allowed to fail.
-    #[arg(long, default_value_t = 0.0)]
-    failpercent: f64,
-    /// Any pixel error above this fails the image.
-    #[arg(long)]
-    hardfail: Option<f64>,
+    #[arg(long = "fail-percent", visible_alias = "failpercent", default_value_t = ImageThresholds::default().fail_percent)]
+    fail_percent: f64,
+    /// Any pixel error above this fails the image [default: no limit].
+    #[arg(long = "hard-fail", visible_alias = "hardfail")]
+    hard_fail: Option<f64>,
     /// Number of failed pixels always allowed.
-    #[arg(long, default_value_t = 0)]
-    allowfailures: usize,
+    #[arg(long = "allow-failures", visible_alias = "allowfailures", default_value_t = ImageThresholds::default().allow_failures)]
+    allow_failures: usize,
     /// Edge tolerance radius in pixels (0 = strict).
-    #[arg(long, default_value_t = phong_oracle::tolerance::GRADE_EDGE_TOLERANCE_PX)]
+    #[arg(long, default_value_t = ImageThresholds::default().edge_tolerance)]
     edge_tolerance: u32,
+    /// Grade the submission's alpha as coverage (by default alpha is ignored).
+    #[arg(long)]
+    coverage_in_alpha: bool,
     /// Points of the task (the score is all of them on a pass, none on a fail).
     #[arg(long, default_value_t = 1.0)]
     points: f64,
@@ -134,12 +162,24 @@ pub(crate) fn run(a: Args) -> anyhow::Result<Outcome> {
         What::Image(i) => image_cmd(i),
         What::Bsp(b) => bsp_cmd(b),
         What::Batch(b) => batch_cmd(b),
+        What::Submission(s) => submission_cmd(s),
     }
 }
 
 fn numbers_cmd(a: NumbersArgs) -> anyhow::Result<Outcome> {
     let scene = scene::load_scene(&a.scene)?;
-    let answers = Answers::load(&a.answers)?;
+    let answers = match Answers::load(&a.answers) {
+        Ok(x) => x,
+        Err(e) => {
+            // The student's file is at fault: Gradescope still gets a zero with the reason.
+            if let Some(path) = &a.gradescope {
+                let t = Test::new("numbers", 0.0, 1.0, format!("0/1 points: {e}"));
+                let r = Results::from_tests(vec![t], e.to_string());
+                write_atomic(path, &r.to_json_pretty())?;
+            }
+            bail!("{e}");
+        }
+    };
     let Ok(s) = point::surface_at(&scene, a.point) else {
         bail!(
             "{}: point {:?} lies on no triangle of the scene",
@@ -160,17 +200,19 @@ fn numbers_cmd(a: NumbersArgs) -> anyhow::Result<Outcome> {
             .checks
             .iter()
             .map(|c| {
+                let f = |v: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2]);
                 let out = format!(
-                    "given {:?}, expected {:?} (within {:?})",
-                    c.given,
-                    c.expected.map(|v| (v * 1e4).round() / 1e4),
-                    c.tolerance.map(|v| (v * 1e4).round() / 1e4)
+                    "given {}, expected {} (within {}): {}",
+                    f(c.given),
+                    f(c.expected),
+                    f(c.tolerance),
+                    if c.correct { "correct" } else { "wrong" }
                 );
                 Test::new(c.field.name(), if c.correct { 1.0 } else { 0.0 }, 1.0, out)
             })
             .collect();
         let r = Results::from_tests(tests, g.diagnosis.explanation.clone());
-        write_atomic(path, &serde_json::to_string_pretty(&r)?)?;
+        write_atomic(path, &r.to_json_pretty())?;
     }
     if let Some(path) = &a.html {
         write_atomic(path, &numbers_html(&a, &g))?;
@@ -262,10 +304,11 @@ fn numbers_html(a: &NumbersArgs, g: &numbers::NumbersGrade) -> String {
 fn image_cmd(a: ImageArgs) -> anyhow::Result<Outcome> {
     let thresholds = ImageThresholds {
         fail: a.fail,
-        fail_percent: a.failpercent,
-        hard_fail: a.hardfail.unwrap_or(f64::INFINITY),
-        allow_failures: a.allowfailures,
+        fail_percent: a.fail_percent,
+        hard_fail: a.hard_fail.unwrap_or(f64::INFINITY),
+        allow_failures: a.allow_failures,
         edge_tolerance: a.edge_tolerance,
+        coverage_in_alpha: a.coverage_in_alpha,
     };
     if !(a.points.is_finite() && a.points >= 0.0) {
         bail!("--points {} must be a finite number >= 0", a.points);
@@ -314,7 +357,7 @@ fn image_cmd(a: ImageArgs) -> anyhow::Result<Outcome> {
     spinner.finish_and_clear();
     if let Some(path) = &a.gradescope {
         let r = Results::from_tests(vec![o.gradescope()], o.error.clone().unwrap_or_default());
-        write_atomic(path, &serde_json::to_string_pretty(&r)?)?;
+        write_atomic(path, &r.to_json_pretty())?;
     }
     if let Some(e) = &o.error {
         bail!("{e}");
@@ -419,7 +462,7 @@ fn bsp_cmd(a: BspArgs) -> anyhow::Result<Outcome> {
     );
     if let Some(path) = &a.gradescope {
         let r = Results::from_tests(vec![Test::new("bsp", g.score, g.max_score, &output)], "");
-        write_atomic(path, &serde_json::to_string_pretty(&r)?)?;
+        write_atomic(path, &r.to_json_pretty())?;
     }
     if let Some(path) = &a.html {
         let view = html::TaskView {
@@ -446,4 +489,57 @@ fn bsp_cmd(a: BspArgs) -> anyhow::Result<Outcome> {
         println!("{}\n{}", if g.pass { "PASS" } else { "FAIL" }, output);
     }
     Ok(if g.pass { Outcome::Pass } else { Outcome::Fail })
+}
+
+fn submission_cmd(a: SubmissionArgs) -> anyhow::Result<Outcome> {
+    use phong_oracle::grade::submission::{self, Verdict};
+    // results.json must be writable whatever happens next: its folder first.
+    if let Some(d) = a.gradescope.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d)
+            .with_context(|| format!("cannot create the folder {}", d.display()))?;
+    }
+    let g = submission::grade(&a.assignment, &a.submission);
+    let text = g.results.to_json_pretty();
+    write_atomic(&a.gradescope, &text)?;
+    if let Some(path) = &a.html
+        && g.verdict != Verdict::Broken
+    {
+        let views: Vec<html::TaskView> = g.outcomes.iter().map(|o| o.view(Vec::new())).collect();
+        let title = format!(
+            "{}: {}",
+            g.results.extra_data["assignment"]
+                .as_str()
+                .unwrap_or("assignment"),
+            a.submission.display()
+        );
+        write_atomic(path, &html::student_page(&title, &views, None))?;
+    }
+    if a.json {
+        println!("{text}");
+    } else {
+        println!(
+            "{} / {} points -> {}",
+            (g.results.score * 1e4).round() / 1e4,
+            (g.results.max_score * 1e4).round() / 1e4,
+            a.gradescope.display()
+        );
+        for o in &g.outcomes {
+            let first = o.output.lines().next().unwrap_or("");
+            println!(
+                "  {:<20} {:>7} / {:<7} {}",
+                o.task,
+                (o.score * 1e4).round() / 1e4,
+                (o.max_score * 1e4).round() / 1e4,
+                o.error.as_deref().unwrap_or(first)
+            );
+        }
+    }
+    match g.verdict {
+        Verdict::Passed => Ok(Outcome::Pass),
+        Verdict::Failed => Ok(Outcome::Fail),
+        Verdict::Broken => bail!(
+            "the assignment cannot be used (results.json says why): {}",
+            g.results.extra_data["error"].as_str().unwrap_or("")
+        ),
+    }
 }

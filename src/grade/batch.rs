@@ -22,14 +22,16 @@
 use super::assignment::{Assignment, Task, TaskKind};
 use super::bsp::{BspExercise, BspGrade};
 use super::diagnosis::{Codes, SceneRenders};
+use super::gradescope::Visibility;
 use super::gradescope::{Results, Test};
 use super::html::{self, Figure, ImgSrc, IndexRow, TaskView};
-use super::image::{ImageGrade, grade_image};
+use super::image::{Credit, ImageGrade, grade_image_with};
 use super::numbers::{self, Answers, Site};
 use crate::compare::heatmap;
 use crate::image_io::{self, Image};
 use crate::reference::point;
 use crate::scene::{self, Encoding, Scene, SceneError};
+use crate::tolerance::{TEXT_SUBMISSION_MAX_BYTES, png_max_bytes};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -42,7 +44,7 @@ pub const HEATMAP_MIN_SCALE_FAILS: f64 = 8.0;
 
 /// What does not depend on the submission, per task.
 pub enum Prepared {
-    Image(Box<SceneRenders>, super::image::ImageThresholds),
+    Image(Box<SceneRenders>, super::image::ImageThresholds, Credit),
     Numbers(Box<Scene>, Site),
     Bsp(Box<BspExercise>),
 }
@@ -77,12 +79,14 @@ impl PreparedTask {
             TaskKind::Image {
                 encoding,
                 thresholds,
+                credit,
+                ..
             } => {
                 let s = scene::load_scene(&task.scene)?;
                 let enc = encoding.unwrap_or(s.render.encoding);
                 let r = SceneRenders::new(s, enc);
                 r.singles();
-                Prepared::Image(Box::new(r), *thresholds)
+                Prepared::Image(Box::new(r), *thresholds, credit.clone())
             }
             TaskKind::Numbers { point: p } => {
                 let s = scene::load_scene(&task.scene)?;
@@ -133,6 +137,8 @@ pub struct TaskOutcome {
     pub score: f64,
     pub max_score: f64,
     pub pass: bool,
+    /// When the student sees this task's result (the assignment's setting).
+    pub visibility: Visibility,
     /// Why the submission could not be graded (missing, unreadable, wrong size), if so.
     pub error: Option<String>,
     /// For people (and Gradescope's `output`).
@@ -146,13 +152,15 @@ pub struct TaskOutcome {
 }
 
 impl TaskOutcome {
-    fn failed(task: &Task, message: String) -> TaskOutcome {
+    /// A zero for `task`, with the reason.
+    pub fn failed(task: &Task, message: String) -> TaskOutcome {
         TaskOutcome {
             task: task.name.clone(),
             kind: task.kind.name(),
             score: 0.0,
             max_score: task.points,
             pass: false,
+            visibility: task.visibility,
             json: json!({
                 "score": 0.0, "max_score": task.points, "pass": false, "error": message,
                 "diagnosis": {"mistake": null, "explanation": "not graded"},
@@ -166,9 +174,24 @@ impl TaskOutcome {
         }
     }
 
-    /// The Gradescope test of this task.
+    /// The Gradescope test of this task: its output (markdown), visibility, and the grade's
+    /// numbers under `extra_data` (the diff report, the diagnosis and its candidates).
     pub fn gradescope(&self) -> Test {
+        let metrics: serde_json::Map<String, Value> = self
+            .metrics
+            .iter()
+            .map(|(k, v)| (k.clone(), Value::String(v.clone())))
+            .collect();
         Test::new(&self.task, self.score, self.max_score, &self.output)
+            .with_visibility(self.visibility)
+            .with_extra_data(json!({
+                "kind": self.kind,
+                "pass": self.pass,
+                "error": self.error,
+                "mistake": self.mistake,
+                "metrics": metrics,
+                "grade": self.json,
+            }))
     }
 
     /// The report's view of this task with the given figures.
@@ -192,24 +215,30 @@ impl TaskOutcome {
 /// file and the reason.
 pub fn grade_task(p: &PreparedTask, file: &Path) -> TaskOutcome {
     let t = &p.task;
-    if !file.exists() {
-        return TaskOutcome::failed(
-            t,
-            format!(
-                "{}: missing (expected a file named \"{}\")",
-                file.display(),
-                t.file
-            ),
-        );
+    let size = match &p.prepared {
+        Prepared::Image(r, ..) => Some((r.scene().camera.width, r.scene().camera.height)),
+        _ => None,
+    };
+    if let Err(why) = check_file(file, &t.file, size) {
+        return TaskOutcome::failed(t, why);
     }
     match &p.prepared {
-        Prepared::Image(renders, th) => {
+        Prepared::Image(renders, th, credit) => {
             let enc = renders.encoding();
             let img = match image_io::read(file, enc) {
                 Ok(i) => i,
-                Err(e) => return TaskOutcome::failed(t, e.to_string()),
+                Err(e) => {
+                    return TaskOutcome::failed(
+                        t,
+                        format!(
+                            "{}: is not a valid PNG image (damaged or cut short): {}",
+                            file.display(),
+                            plain_decode_error(&e.to_string())
+                        ),
+                    );
+                }
             };
-            match grade_image(renders, &img, th, t.points) {
+            match grade_image_with(renders, &img, th, credit, t.points) {
                 Ok(g) => image_outcome(t, renders, &img, &g),
                 Err(e) => TaskOutcome::failed(t, format!("{}: {e}", file.display())),
             }
@@ -225,21 +254,30 @@ pub fn grade_task(p: &PreparedTask, file: &Path) -> TaskOutcome {
             } else {
                 0.0
             };
-            let mut output = String::new();
+            let mut output =
+                String::from("| answer | given | expected | within | |\n|---|---|---|---|---|\n");
             for c in &g.checks {
                 let f = |v: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2]);
                 output += &format!(
-                    "{:<9} given {} expected {} {}\n",
+                    "| {} | {} | {} | {} | {} |\n",
                     c.field.name(),
                     f(c.given),
                     f(c.expected),
+                    f(c.tolerance),
                     if c.correct { "ok" } else { "WRONG" }
                 );
             }
-            output += &format!("{}/{} answers correct.", g.score, g.max_score);
+            output += &format!(
+                "\n{}/{} answers correct: {} of {} points (the points are shared among the \
+                 answers given).",
+                g.score,
+                g.max_score,
+                (t.points * frac * 1e4).round() / 1e4,
+                t.points
+            );
             if !g.pass {
                 output += &format!(
-                    "\nDiagnosis: {}. {}",
+                    "\n\nDiagnosis: {}. {}",
                     g.diagnosis.mistake.as_deref().unwrap_or("none"),
                     g.diagnosis.explanation
                 );
@@ -253,6 +291,7 @@ pub fn grade_task(p: &PreparedTask, file: &Path) -> TaskOutcome {
                 score: t.points * frac,
                 max_score: t.points,
                 pass: g.pass,
+                visibility: t.visibility,
                 error: None,
                 output,
                 json,
@@ -267,11 +306,169 @@ pub fn grade_task(p: &PreparedTask, file: &Path) -> TaskOutcome {
                 images: TaskImages::default(),
             }
         }
-        Prepared::Bsp(ex) => match std::fs::read_to_string(file) {
-            Ok(text) => bsp_outcome(t, &ex.grade(&text)),
+        Prepared::Bsp(ex) => match std::fs::read(file) {
+            Ok(bytes) => match String::from_utf8(bytes) {
+                Ok(text) => bsp_outcome(t, &ex.grade(&text)),
+                Err(_) => TaskOutcome::failed(
+                    t,
+                    format!(
+                        "{}: not a text file (it is not UTF-8 text): the order is a text file of \
+                         fragment names separated by spaces",
+                        file.display()
+                    ),
+                ),
+            },
             Err(e) => TaskOutcome::failed(t, format!("{}: cannot read: {e}", file.display())),
         },
     }
+}
+
+/// What a file's first bytes say it is, when it is not what a task expects.
+pub fn sniff(bytes: &[u8]) -> Option<&'static str> {
+    const KINDS: [(&[u8], &str); 12] = [
+        (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+        (b"\xff\xd8\xff", "a JPEG image"),
+        (b"GIF8", "a GIF image"),
+        (b"BM", "a BMP image"),
+        (b"RIFF", "a WebP image or other RIFF file"),
+        (b"II*\0", "a TIFF image"),
+        (b"MM\0*", "a TIFF image"),
+        (b"v/1\x01", "an OpenEXR image"),
+        (b"PK\x03\x04", "a zip archive"),
+        (b"%PDF", "a PDF document"),
+        (b"\x1f\x8b", "a gzip archive"),
+        (b"P6", "a PPM image"),
+    ];
+    KINDS
+        .iter()
+        .find(|(magic, _)| bytes.starts_with(magic))
+        .map(|(_, k)| *k)
+}
+
+/// The first bytes of a file, to tell what it is.
+fn head(file: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut buf = vec![0u8; 64];
+    let mut f = std::fs::File::open(file)?;
+    let mut n = 0;
+    while n < buf.len() {
+        match f.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    buf.truncate(n);
+    Ok(buf)
+}
+
+fn mb(bytes: u64) -> String {
+    format!("{:.1} MB", bytes as f64 / 1e6)
+}
+
+/// Checks a student's file before it is read: it exists, is a file, is not empty or larger than
+/// any answer of its kind can be, and (for an image task of `size` pixels) is a PNG of that size
+/// (read from its header, before any decoding). The error is the sentence a student reads.
+pub fn check_file(file: &Path, expected: &str, size: Option<(u32, u32)>) -> Result<(), String> {
+    let shown = file.display();
+    let meta = match std::fs::metadata(file) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(format!(
+                "{shown}: missing (expected a file named \"{expected}\")"
+            ));
+        }
+        Err(e) => return Err(format!("{shown}: cannot be read: {e}")),
+    };
+    if meta.is_dir() {
+        return Err(format!(
+            "{shown}: is a folder, not a file (expected the file \"{expected}\" itself)"
+        ));
+    }
+    if !meta.is_file() {
+        return Err(format!("{shown}: is not a regular file"));
+    }
+    if meta.len() == 0 {
+        return Err(format!("{shown}: is empty (0 bytes)"));
+    }
+    let bytes = head(file).map_err(|e| format!("{shown}: cannot be read: {e}"))?;
+    let looks_text = bytes
+        .iter()
+        .all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace() || b >= 0x80);
+    match size {
+        Some((w, h)) => {
+            let limit = png_max_bytes(w, h);
+            if meta.len() > limit {
+                return Err(format!(
+                    "{shown}: is {}, larger than any PNG of {w} x {h} pixels can be ({}): not \
+                     the image of this scene",
+                    mb(meta.len()),
+                    mb(limit)
+                ));
+            }
+            match sniff(&bytes) {
+                Some("a PNG image") => {}
+                Some(kind) => {
+                    return Err(format!(
+                        "{shown}: is {kind}, not a PNG image (save the image as PNG; renaming \
+                         the file does not convert it)"
+                    ));
+                }
+                None if looks_text => {
+                    let start: String = String::from_utf8_lossy(&bytes)
+                        .chars()
+                        .take(40)
+                        .map(|c| if c.is_control() { ' ' } else { c })
+                        .collect();
+                    return Err(format!(
+                        "{shown}: is a text file, not a PNG image (it starts \"{}\")",
+                        start.trim()
+                    ));
+                }
+                None => return Err(format!("{shown}: is not a PNG image")),
+            }
+            // IHDR: width and height, big-endian, at bytes 16..24.
+            if bytes.len() >= 24 && &bytes[12..16] == b"IHDR" {
+                let be = |i: usize| {
+                    u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]])
+                };
+                let (fw, fh) = (be(16), be(20));
+                if (fw, fh) != (w, h) {
+                    return Err(format!(
+                        "{shown}: is {fw} x {fh} pixels; the scene's image is {w} x {h} (render at \
+                         the camera's width and height)"
+                    ));
+                }
+            } else {
+                return Err(format!(
+                    "{shown}: is not a valid PNG image (its header is damaged or cut short)"
+                ));
+            }
+        }
+        None => {
+            if meta.len() > TEXT_SUBMISSION_MAX_BYTES {
+                return Err(format!(
+                    "{shown}: is {}, far larger than an answer can be ({} at most)",
+                    mb(meta.len()),
+                    mb(TEXT_SUBMISSION_MAX_BYTES)
+                ));
+            }
+            if let Some(kind) = sniff(&bytes) {
+                return Err(format!(
+                    "{shown}: is {kind}, not a text file (expected \"{expected}\" as text)"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The image decoder's message without its own jargon ("Format error decoding Png: ...").
+fn plain_decode_error(m: &str) -> String {
+    m.split(": ")
+        .filter(|p| !p.starts_with("Format error decoding"))
+        .last()
+        .unwrap_or(m)
+        .to_string()
 }
 
 fn bsp_outcome(t: &Task, g: &BspGrade) -> TaskOutcome {
@@ -285,6 +482,7 @@ fn bsp_outcome(t: &Task, g: &BspGrade) -> TaskOutcome {
         score,
         max_score: t.points,
         pass: g.pass,
+        visibility: t.visibility,
         error: None,
         output: format!("given:    {}\n{}", g.given.join(" "), g.explanation),
         json,
@@ -323,6 +521,10 @@ fn image_outcome(t: &Task, renders: &SceneRenders, img: &Image, g: &ImageGrade) 
         ),
         ("threshold (fail)".into(), format!("{:.4e}", r.fail)),
         (
+            "mean absolute difference (% of 8-bit range)".into(),
+            format!("{:.4}", g.mean_abs_percent),
+        ),
+        (
             "distance to correct render".into(),
             format!("{:.4} codes", g.diagnosis.correct_distance),
         ),
@@ -346,8 +548,9 @@ fn image_outcome(t: &Task, renders: &SceneRenders, img: &Image, g: &ImageGrade) 
         score: g.score,
         max_score: g.max_score,
         pass: g.pass,
+        visibility: t.visibility,
         error: None,
-        output: g.summary(),
+        output: format!("{}\n\nScoring: {}.", g.summary(), g.policy),
         json: g.to_json(),
         mistake: g.diagnosis.diagnosis.mistake.clone(),
         metrics,
@@ -369,7 +572,7 @@ fn image_outcome(t: &Task, renders: &SceneRenders, img: &Image, g: &ImageGrade) 
 /// The figures of an image task: reference, submission, heat map (and the diagnosed mistake's
 /// render), embedded in the page.
 pub fn inline_figures(p: &PreparedTask, o: &TaskOutcome) -> Vec<Figure> {
-    let Prepared::Image(renders, _) = &p.prepared else {
+    let Prepared::Image(renders, ..) = &p.prepared else {
         return Vec::new();
     };
     let reference = renders.codes(crate::reference::Deviations::NONE);
@@ -510,7 +713,7 @@ fn grade_student(
     for (p, o) in tasks.iter().zip(&outcomes) {
         let stem = html::url_segment(&p.task.name);
         let mut figures = Vec::new();
-        if let Prepared::Image(renders, _) = &p.prepared {
+        if let Prepared::Image(renders, ..) = &p.prepared {
             let w = html::display_width(renders.scene().camera.width);
             figures.push(Figure {
                 caption: "reference".into(),
@@ -599,7 +802,7 @@ pub fn run(
     let refdir = out.join("reference");
     std::fs::create_dir_all(&refdir).map_err(|e| io_err(&refdir, e))?;
     for p in tasks {
-        if let Prepared::Image(r, _) = &p.prepared {
+        if let Prepared::Image(r, ..) = &p.prepared {
             let f = refdir.join(format!("{}.png", html::url_segment(&p.task.name)));
             write_file(
                 &f,
@@ -677,6 +880,8 @@ pub fn image_task(
         kind: TaskKind::Image {
             encoding: Some(enc),
             thresholds,
+            credit: Credit::AllOrNothing,
+            source: super::assignment::Source::Upload,
         },
         scene: scene.path.clone(),
         file: file
@@ -684,10 +889,15 @@ pub fn image_task(
             .map(|f| f.to_string_lossy().into_owned())
             .unwrap_or_default(),
         points,
+        visibility: Visibility::Visible,
         line: 0,
     };
     PreparedTask {
         task,
-        prepared: Prepared::Image(Box::new(SceneRenders::new(scene, enc)), thresholds),
+        prepared: Prepared::Image(
+            Box::new(SceneRenders::new(scene, enc)),
+            thresholds,
+            Credit::AllOrNothing,
+        ),
     }
 }

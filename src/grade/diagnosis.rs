@@ -408,7 +408,8 @@ impl SceneRenders {
         let (mistake, explanation) = if d_correct == 0.0 {
             (
                 None,
-                "The submission equals the correct render.".to_string(),
+                "The submission's colours equal the correct render's (8-bit R, G, B codes)."
+                    .to_string(),
             )
         } else if far_better && within_noise {
             let what = key

@@ -1,5 +1,6 @@
 //! Grading: student images, numeric answers and BSP orders, each with a diagnosis from the
-//! mistake catalogue (SPEC section 10), and reports (JSON, Gradescope, HTML).
+//! mistake catalogue (SPEC section 10), and reports (JSON, Gradescope, HTML); one student's
+//! upload in Gradescope's layout ([`submission`]).
 
 pub mod assignment;
 pub mod batch;
@@ -9,6 +10,7 @@ pub mod gradescope;
 pub mod html;
 pub mod image;
 pub mod numbers;
+pub mod submission;
 
 use serde::Serialize;
 

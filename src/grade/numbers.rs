@@ -52,33 +52,93 @@ pub struct Answers {
 }
 
 #[derive(Deserialize)]
-#[serde(untagged)]
-enum NumOrRgb {
-    Num(f64),
-    Rgb([f64; 3]),
-}
-
-#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawAnswers {
-    ambient: Option<Spanned<NumOrRgb>>,
-    diffuse: Option<Spanned<NumOrRgb>>,
-    specular: Option<Spanned<NumOrRgb>>,
-    total: Option<Spanned<NumOrRgb>>,
+    ambient: Option<Spanned<toml::Value>>,
+    diffuse: Option<Spanned<toml::Value>>,
+    specular: Option<Spanned<toml::Value>>,
+    total: Option<Spanned<toml::Value>>,
+}
+
+/// What a TOML value is, in words ("a string", "an array of 2 values").
+fn kind_of(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => {
+            format!("a string (\"{}\")", s.chars().take(40).collect::<String>())
+        }
+        toml::Value::Integer(_) | toml::Value::Float(_) => "a number".into(),
+        toml::Value::Boolean(b) => format!("a boolean ({b})"),
+        toml::Value::Datetime(_) => "a date".into(),
+        toml::Value::Array(a) => format!(
+            "an array of {} value{}",
+            a.len(),
+            if a.len() == 1 { "" } else { "s" }
+        ),
+        toml::Value::Table(_) => "a table".into(),
+    }
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(x) => Some(*x),
+        _ => None,
+    }
+}
+
+/// An answer's value: a number (the same in every channel) or [r, g, b]; otherwise what is
+/// wrong with it, in words.
+fn answer_value(v: &toml::Value) -> Result<DVec3, String> {
+    const WANT: &str = "expected a number (0.642) or three numbers [r, g, b] ([0.642, 0.5, 0])";
+    if let Some(x) = number(v) {
+        return Ok(DVec3::splat(x));
+    }
+    match v {
+        toml::Value::Array(a) if a.len() == 3 => {
+            let mut c = [0.0; 3];
+            for (i, x) in a.iter().enumerate() {
+                c[i] = number(x).ok_or_else(|| {
+                    format!(
+                        "the {} value of [r, g, b] is {}, not a number",
+                        ["first", "second", "third"][i],
+                        kind_of(x)
+                    )
+                })?;
+            }
+            Ok(DVec3::from_array(c))
+        }
+        toml::Value::String(s) if s.trim().parse::<f64>().is_ok() => Err(format!(
+            "{} in quotes: write the number without quotes ({WANT})",
+            kind_of(v)
+        )),
+        _ => Err(format!("{WANT}, found {}", kind_of(v))),
+    }
 }
 
 impl Answers {
     /// Reads an ANSWERS.toml file (`ambient = 0.07`, `total = [0.369, 0, 0]`, ...).
     pub fn load(path: &Path) -> Result<Answers, SceneError> {
-        let text = std::fs::read_to_string(path)
+        let bytes = std::fs::read(path)
             .map_err(|e| SceneError::new(path, None, None, format!("cannot read answers: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|_| {
+            SceneError::new(
+                path,
+                None,
+                None,
+                "not a text file (it is not UTF-8 text): the answers are a TOML text file \
+                 such as `ambient = 0.07`",
+            )
+        })?;
         Answers::parse(&text, path)
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Answers, SceneError> {
         let line = |at: usize| text[..at.min(text.len())].matches('\n').count() + 1;
-        let raw: RawAnswers =
-            toml::from_str(text).map_err(|e| SceneError::from_toml(&e, text, path))?;
+        let raw: RawAnswers = toml::from_str(text).map_err(|e| {
+            let mut err = SceneError::from_toml(&e, text, path);
+            err.message = super::assignment::plain_message(&err.message);
+            err
+        })?;
         let mut values = Vec::new();
         for (field, v) in
             Field::ALL
@@ -86,14 +146,13 @@ impl Answers {
                 .zip([raw.ambient, raw.diffuse, raw.specular, raw.total])
         {
             let Some(v) = v else { continue };
-            let rgb = match *v.get_ref() {
-                NumOrRgb::Num(x) => DVec3::splat(x),
-                NumOrRgb::Rgb(c) => DVec3::from_array(c),
-            };
+            let at = Some(line(v.span().start));
+            let rgb = answer_value(v.get_ref())
+                .map_err(|m| SceneError::new(path, at, Some(field.name()), m))?;
             if !rgb.is_finite() {
                 return Err(SceneError::new(
                     path,
-                    Some(line(v.span().start)),
+                    at,
                     Some(field.name()),
                     "not a finite number",
                 ));
