@@ -9,7 +9,7 @@
 #      rustc when it is new enough, else rustup's minimal profile).
 #
 # The release profile keeps debug info for profiling (a 72 MB binary); here it is built without
-# and stripped (a few MB).
+# and stripped (about 12 MB).
 set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -50,6 +50,11 @@ if ! rust_ok; then
     export PATH="$HOME/.cargo/bin:$PATH"
 fi
 rust_ok || { echo "setup.sh: no Rust toolchain 1.$MIN_RUST_MINOR or later" >&2; exit 1; }
+
+# nv-flip compiles FLIP's C++ code: a C++ compiler too.
+if ! command -v c++ >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+    apt-get install -y --no-install-recommends build-essential
+fi
 
 cd "$CRATE"
 CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_STRIP=symbols \

@@ -2,6 +2,9 @@
 //! `--json`, `--gradescope` (written even for an unreadable submission), `--html`, and errors
 //! that name the file.
 
+#[path = "grade_support/schema.rs"]
+mod schema;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -88,6 +91,7 @@ fn mistaken_image_fails_with_exit_1_and_writes_reports() {
     assert_eq!(j["diagnosis"]["mistake"], "lv_instead_of_rv");
     assert!(j["diagnosis"]["candidates"].as_array().unwrap().len() > 10);
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&gs).unwrap()).unwrap();
+    schema::validate_results(&r, "grade image");
     assert_eq!(r["tests"][0]["status"], "failed");
     assert_eq!(r["extra_data"]["max_score"], 10.0);
     let page = std::fs::read_to_string(&html).unwrap();
@@ -145,6 +149,7 @@ fn unreadable_submissions_are_errors_naming_the_file_with_a_zero_for_gradescope(
             assert!(err.contains(w), "{file}: {w:?} not in {err}");
         }
         let r: Value = serde_json::from_str(&std::fs::read_to_string(&gs).unwrap()).unwrap();
+        schema::validate_results(&r, file);
         assert_eq!(r["score"], 0.0, "{file}");
     }
     // A scene that does not load: exit 2, named.

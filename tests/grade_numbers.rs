@@ -1,6 +1,9 @@
 //! `grade numbers`: tolerance of three-decimal hand calculations, and the diagnosis of every
 //! point-level mistake of the catalogue.
 
+#[path = "grade_support/schema.rs"]
+mod schema;
+
 use glam::DVec3;
 use phong_oracle::grade::numbers::{self, Answers, Field, Site};
 use phong_oracle::reference::point;
@@ -254,6 +257,7 @@ fn a_malformed_answers_file_still_gets_results_json() {
     );
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&gs).unwrap()).unwrap();
+    schema::validate_results(&r, "grade numbers");
     assert_eq!(r["score"].as_f64(), Some(0.0));
     assert_eq!(r["tests"][0]["status"], "failed");
     assert!(

@@ -167,7 +167,10 @@ fn a_good_upload_gets_every_point() {
         "{r:#}"
     );
     assert!(
-        r["output"].as_str().unwrap().contains("1 more test is"),
+        r["output"]
+            .as_str()
+            .unwrap()
+            .contains("1 more test (a scene"),
         "{r:#}"
     );
     assert!(r["execution_time"].as_f64().unwrap() > 0.0);
@@ -311,6 +314,15 @@ fn a_garbage_upload_scores_zero_with_plain_reasons() {
         .unwrap()
         .to_string();
     assert!(tut.contains("in another case"), "{tut}");
+    // A zip inside the upload is not unpacked: said so.
+    let z = Autograder::new();
+    std::fs::write(z.submission().join("submission.zip"), b"PK\x03\x04junk").unwrap();
+    let (_, zr) = z.run();
+    let out = test_of(&zr, "cube")["output"].as_str().unwrap().to_string();
+    assert!(
+        out.contains("`submission.zip`, which is not unpacked"),
+        "{out}"
+    );
     let f = std::fs::File::create(s.join("hw3/cube.png")).unwrap();
     f.set_len(3 << 30).unwrap(); // sparse: 3 GB that take no disk
     let (_, r) = k.run();
@@ -346,4 +358,32 @@ fn a_broken_assignment_or_a_missing_binary_still_writes_results() {
         r["output"].as_str().unwrap().contains("failed to run"),
         "{r:#}"
     );
+}
+
+/// setup.sh installs a prebuilt binary placed beside it (the path that needs no network), to
+/// the folder `PHONG_ORACLE_BIN_DIR` names; without a binary or a source tree it fails loudly.
+#[test]
+fn setup_installs_a_prebuilt_binary() {
+    let k = Autograder::new();
+    let src = k.ag().join("source");
+    let bin_dir = k.dir.path().join("bin");
+    let setup = |dir: &Path| {
+        Command::new("bash")
+            .arg(src.join("setup.sh"))
+            .env("PHONG_ORACLE_BIN_DIR", dir)
+            .env("PHONG_ORACLE_CRATE", k.dir.path().join("no-such-crate"))
+            .output()
+            .unwrap()
+    };
+    let o = setup(&bin_dir);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("neither a prebuilt"));
+    std::fs::copy(BIN, src.join("phong-oracle")).unwrap();
+    let o = setup(&bin_dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = Command::new(bin_dir.join("phong-oracle"))
+        .arg("--version")
+        .output()
+        .unwrap();
+    assert!(v.status.success());
 }

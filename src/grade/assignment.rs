@@ -215,11 +215,19 @@ pub fn plain_message(m: &str) -> String {
     if let Some(rest) = m.strip_prefix("invalid type: ")
         && let Some((found, expected)) = rest.split_once(", expected ")
     {
-        return format!(
-            "expected {}, found {}",
-            what(expected),
-            found.replace("sequence", "array").replace("map", "table")
-        );
+        let found = found.trim();
+        let found = [
+            ("string", "a string"),
+            ("integer", "the whole number"),
+            ("floating point", "the number"),
+            ("boolean", "the boolean"),
+            ("sequence", "an array"),
+            ("map", "a table"),
+        ]
+        .iter()
+        .find_map(|(k, v)| found.strip_prefix(k).map(|rest| format!("{v}{rest}")))
+        .unwrap_or_else(|| found.to_string());
+        return format!("expected {}, found {found}", what(expected));
     }
     if let Some(rest) = m.strip_prefix("unknown field ")
         && let Some((key, known)) = rest.split_once(", expected ")

@@ -502,9 +502,10 @@ pub fn grade_prepared(
     let later = outcomes.len() - visible.len();
     if later > 0 {
         top.push(format!(
-            "{later} more test{} (scenes you have not seen, or results shown later) will be \
-             shown after the due date or when the grades are published, or not at all.",
-            if later == 1 { " is" } else { "s are" }
+            "{later} more {} (a scene you have not seen, or a result shown later) will appear \
+             after the due date or when the grades are published, or {} hidden.",
+            if later == 1 { "test" } else { "tests" },
+            if later == 1 { "is kept" } else { "are kept" }
         ));
     }
     if truncated {
