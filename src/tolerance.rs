@@ -644,8 +644,8 @@ pub const PNG_ANCILLARY_SLACK_BYTES: u64 = 1 << 20;
 /// 8,192 bytes, 0.15 %). A 1 % margin covers the block and chunk overheads together; the
 /// signature, IHDR and IEND are 57 bytes; [`PNG_ANCILLARY_SLACK_BYTES`] the rest.
 pub const fn png_max_bytes(width: u32, height: u32) -> u64 {
-    let raw = (8 * width as u64 + 1) * height as u64;
-    raw + raw / 100 + 57 + PNG_ANCILLARY_SLACK_BYTES
+    let raw = (8 * width as u64 + 1).saturating_mul(height as u64);
+    raw.saturating_add(raw / 100 + 57 + PNG_ANCILLARY_SLACK_BYTES)
 }
 
 /// The largest text submission (an answers file, a BSP order), bytes (1 MiB). An answers file

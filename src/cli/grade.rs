@@ -524,13 +524,17 @@ fn submission_cmd(a: SubmissionArgs) -> anyhow::Result<Outcome> {
             a.gradescope.display()
         );
         for o in &g.outcomes {
-            let first = o.output.lines().next().unwrap_or("");
+            let verdict = if o.pass { "pass" } else { "FAIL" };
+            let why = match (&o.error, &o.mistake) {
+                (Some(e), _) => e.lines().next().unwrap_or("").to_string(),
+                (None, Some(m)) => format!("diagnosis: {m}"),
+                (None, None) => String::new(),
+            };
             println!(
-                "  {:<20} {:>7} / {:<7} {}",
+                "  {:<20} {:>7} / {:<7} {verdict} {why}",
                 o.task,
                 (o.score * 1e4).round() / 1e4,
                 (o.max_score * 1e4).round() / 1e4,
-                o.error.as_deref().unwrap_or(first)
             );
         }
     }
