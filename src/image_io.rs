@@ -8,7 +8,7 @@
 //! Writing is atomic: the image goes to a temporary file beside the target, which is renamed over
 //! it only when complete, so a failed write never leaves part of a file.
 
-use crate::scene::Encoding;
+use crate::scene::{Encoding, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 use std::path::{Path, PathBuf};
 
 /// A linear RGBA image, row 0 at the top.
@@ -241,7 +241,8 @@ pub fn read(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
     }
 }
 
-fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
+/// Reads a PNG whatever its name (decoded with `encoding`; alpha is never encoded).
+pub fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
     let bytes = std::fs::read(path).map_err(|error| ImageError::Read {
         path: path.into(),
         error,
@@ -271,6 +272,26 @@ fn read_png(path: &Path, encoding: Encoding) -> Result<Image, ImageError> {
 }
 
 fn read_exr(path: &Path) -> Result<Image, ImageError> {
+    let (img, bad, _) = read_exr_samples(path)?;
+    match bad {
+        None => Ok(img),
+        Some((x, y, k, v)) => Err(ImageError::Content {
+            path: path.into(),
+            message: format!(
+                "non-finite sample {v} at pixel ({x}, {y}), channel {}",
+                ["R", "G", "B", "A"][k]
+            ),
+        }),
+    }
+}
+
+/// An EXR's pixels, the first non-finite sample (x, y, channel, value) if any (those samples read
+/// as 0), and whether its colour channels are half floats. The header's data window is checked
+/// against [`MAX_IMAGE_SIDE`] and [`MAX_IMAGE_PIXELS`] before any pixel is allocated, so a file
+/// whose header declares a huge image is refused with an error, not an allocation failure.
+pub fn read_exr_samples(
+    path: &Path,
+) -> Result<(Image, Option<(u32, u32, usize, f64)>, bool), ImageError> {
     use exr::prelude::read_first_flat_layer_from_file;
     if let Err(error) = std::fs::metadata(path) {
         return Err(ImageError::Read {
@@ -278,11 +299,28 @@ fn read_exr(path: &Path) -> Result<Image, ImageError> {
             error,
         });
     }
-    let image = read_first_flat_layer_from_file(path).map_err(|e| ImageError::Decode {
+    let decode = |e: exr::error::Error| ImageError::Decode {
         path: path.into(),
         format: "EXR",
         message: e.to_string(),
-    })?;
+    };
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(decode)?;
+    for h in &meta.headers {
+        let (w, hh) = (h.layer_size.width(), h.layer_size.height());
+        if w > MAX_IMAGE_SIDE as usize
+            || hh > MAX_IMAGE_SIDE as usize
+            || (w as u64) * (hh as u64) > MAX_IMAGE_PIXELS
+        {
+            return Err(ImageError::Content {
+                path: path.into(),
+                message: format!(
+                    "the header declares a {w} x {hh} image, larger than the {MAX_IMAGE_SIDE} px \
+                     side and {MAX_IMAGE_PIXELS} pixels accepted"
+                ),
+            });
+        }
+    }
+    let image = read_first_flat_layer_from_file(path).map_err(decode)?;
     let layer = &image.layer_data;
     let (w, h) = (layer.size.width(), layer.size.height());
     let channels = &layer.channel_data.list;
@@ -303,33 +341,34 @@ fn read_exr(path: &Path) -> Result<Image, ImageError> {
             });
         }
     };
+    let half = matches!(
+        channels[rgb[0]].sample_data,
+        exr::image::FlatSamples::F16(_)
+    );
     let alpha = find("A");
+    let mut bad = None;
     let mut pixels = Vec::with_capacity(w * h);
     for i in 0..w * h {
-        let p = [
+        let mut p = [
             sample(rgb[0], i),
             sample(rgb[1], i),
             sample(rgb[2], i),
             alpha.map_or(1.0, |a| sample(a, i)),
         ];
-        if let Some(k) = p.iter().position(|v| !v.is_finite()) {
-            let (x, y) = (i % w, i / w);
-            let ch = ["R", "G", "B", "A"][k];
-            return Err(ImageError::Content {
-                path: path.into(),
-                message: format!(
-                    "non-finite sample {} at pixel ({x}, {y}), channel {ch}",
-                    p[k]
-                ),
-            });
+        for (k, v) in p.iter_mut().enumerate() {
+            if !v.is_finite() {
+                bad.get_or_insert(((i % w) as u32, (i / w) as u32, k, *v));
+                *v = 0.0;
+            }
         }
         pixels.push(p);
     }
-    Ok(self::Image {
+    let img = Image {
         width: w as u32,
         height: h as u32,
         pixels,
-    })
+    };
+    Ok((img, bad, half))
 }
 
 /// Writes `img` atomically as PNG (8-bit RGBA with `encoding`) or EXR (f32 linear RGBA), by

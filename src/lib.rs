@@ -7,8 +7,11 @@
 //! - [`compare`]: image diffing, the one place where images from different renderers meet.
 //! - [`grade`]: grading of student images, numeric answers and BSP orders.
 //! - [`image_io`]: PNG and EXR reading and writing.
+//! - [`check`]: differential testing of external renderers: generated scenes, tolerance
+//!   presets, shrinking, reports.
 
 pub mod bench;
+pub mod check;
 pub mod compare;
 pub mod fast;
 pub mod grade;

@@ -80,7 +80,7 @@ fn checked_files() -> Vec<PathBuf> {
 
 /// Files that other work still has to clear of history words; each is listed here by path so
 /// that the exception is visible and can only shrink.
-const HISTORY_PENDING: &[&str] = &["tests/stability.rs"];
+const HISTORY_PENDING: &[&str] = &[];
 
 /// Whether `line` narrates development history: a numbered or relative work session, an issue
 /// number, a commit's code (a hash followed by "'s code") or a first-person reading.
@@ -226,7 +226,7 @@ fn links(md: &str) -> Vec<(usize, String)> {
 }
 
 /// Pages that other work adds to `docs/`; links to them are checked once they exist.
-const PAGES_PENDING: &[&str] = &["docs/check.md", "docs/grading.md", "docs/scene-json.md"];
+const PAGES_PENDING: &[&str] = &[];
 
 /// Checks that `target` (a path relative to `base`, with an optional `#anchor`; an empty path
 /// is the citing file `here`) exists.
@@ -355,6 +355,8 @@ const README_EXIT_CODES: &[(&str, i32)] = &[
     ("phong-oracle eval ", 0),
     ("phong-oracle diff ", 0),
     ("phong-oracle bench ", 0),
+    ("phong-oracle check --cases 20 --out out/check-ok ", 0),
+    ("phong-oracle check --cases 20 --out out/check-bug ", 1),
 ];
 
 /// The `$ command` lines of the README's `console` blocks with the output lines shown after

@@ -1,4 +1,4 @@
-//! Hard cases stay numerically stable (issue 8). The cases, their expected behaviour and their
+//! Hard cases stay numerically stable. The cases, their expected behaviour and their
 //! bounds live in `phong_oracle::stability` (so `bench` and `report` can print them); this file
 //! asserts each one and checks the double-double support itself.
 

@@ -4,8 +4,11 @@
 mod args;
 mod bench;
 mod bsp;
+mod check;
 mod diff;
 mod eval;
+mod export;
+mod generate;
 mod grade;
 mod render;
 mod render_fast;
@@ -41,6 +44,13 @@ enum Command {
     Bench(bench::Args),
     /// Verify everything on the fixtures: every comparison with its verdict, and an HTML page.
     Report(report::Args),
+    /// Generate seeded test scenes (TOML, OBJ and the flattened JSON scene beside each).
+    Gen(generate::Args),
+    /// Print a scene flattened to JSON: triangles with normals and materials, lights, camera
+    /// matrices.
+    Export(export::Args),
+    /// Test your renderer: run it on generated scenes, shrink each failure, name the mistake.
+    Check(check::Args),
 }
 
 /// The verdict of a command that ran to the end.
@@ -48,6 +58,18 @@ pub(crate) enum Outcome {
     Pass,
     // Constructed by the comparing and grading commands (diff, grade), not by eval or render.
     Fail,
+}
+
+/// Prints `text` and a newline on stdout. A closed pipe (`... | head`) ends the output quietly
+/// instead of panicking, as command-line tools do.
+pub(crate) fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
+    }
 }
 
 pub fn main() -> ExitCode {
@@ -60,6 +82,9 @@ pub fn main() -> ExitCode {
         Command::Render(a) => render::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Report(a) => report::run(a),
+        Command::Gen(a) => generate::run(a),
+        Command::Export(a) => export::run(a),
+        Command::Check(a) => check::run(a),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,

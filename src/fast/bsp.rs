@@ -18,7 +18,7 @@
 //! Cost: building is O(n^2) in the worst case (a convex mesh puts every later polygon behind
 //! every node); build and traversal use explicit stacks, so deep trees cannot overflow the stack.
 
-use crate::scene::Scene;
+use crate::scene::{Projection, Scene};
 use crate::tolerance::FAST_BSP_PLANE_EPS_REL;
 use glam::DVec3;
 
@@ -189,6 +189,13 @@ pub fn painter_order(scene: &Scene) -> Vec<Fragment> {
         return Vec::new();
     }
     let eye = scene.camera.eye;
+    // An orthographic camera's rays are parallel: its eye is at infinity behind it, in front of a
+    // plane when the plane faces against the view direction (the eye point itself may lie on
+    // either side of a plane that passes near it, behind the near plane).
+    let view_dir = match scene.camera.projection {
+        Projection::Orthographic { .. } => Some(scene.camera.target - eye),
+        Projection::Perspective { .. } => None,
+    };
     let mut out = Vec::new();
     enum Step {
         Visit(usize),
@@ -204,7 +211,10 @@ pub fn painter_order(scene: &Scene) -> Vec<Fragment> {
             Step::Emit(i) => out.extend(emitted[i].take().unwrap_or_default()),
             Step::Visit(i) => {
                 let nd = &nodes[i];
-                let in_front = nd.n.dot(eye) - nd.d > 0.0;
+                let in_front = match view_dir {
+                    Some(v) => nd.n.dot(v) < 0.0,
+                    None => nd.n.dot(eye) - nd.d > 0.0,
+                };
                 let (first, last) = if in_front {
                     (nd.back, nd.front)
                 } else {

@@ -6,6 +6,7 @@
 
 pub mod effects;
 mod error;
+pub mod export;
 mod file;
 mod load;
 mod obj;
