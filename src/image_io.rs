@@ -285,13 +285,14 @@ fn read_exr(path: &Path) -> Result<Image, ImageError> {
     }
 }
 
+/// A non-finite sample: pixel x, y, channel (0-3: R, G, B, A) and its value.
+pub type NonFinite = (u32, u32, usize, f64);
+
 /// An EXR's pixels, the first non-finite sample (x, y, channel, value) if any (those samples read
 /// as 0), and whether its colour channels are half floats. The header's data window is checked
 /// against [`MAX_IMAGE_SIDE`] and [`MAX_IMAGE_PIXELS`] before any pixel is allocated, so a file
 /// whose header declares a huge image is refused with an error, not an allocation failure.
-pub fn read_exr_samples(
-    path: &Path,
-) -> Result<(Image, Option<(u32, u32, usize, f64)>, bool), ImageError> {
+pub fn read_exr_samples(path: &Path) -> Result<(Image, Option<NonFinite>, bool), ImageError> {
     use exr::prelude::read_first_flat_layer_from_file;
     if let Err(error) = std::fs::metadata(path) {
         return Err(ImageError::Read {

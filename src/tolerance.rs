@@ -677,6 +677,67 @@ pub const RENDER_TIMEOUT_SECONDS: f64 = 60.0;
 /// error usually is). Gradescope shows test outputs of up to ~1 MB, but a student reads a screen.
 pub const RENDER_LOG_TAIL_BYTES: usize = 2_000;
 
+// ---- check: external renderers ------------------------------------------------------------
+
+/// Half a 16-bit PNG code, linear encoding: a value read back from round(65535 v) is within
+/// 0.5 / 65535 of v, plus the f64 decode (two operations, gamma(4) with room). Units: linear.
+pub const CHECK_PNG16_LINEAR: f64 = 0.5 / 65535.0 + gamma(4, U64);
+
+/// Half a 16-bit PNG code in the sRGB encoding, as linear: the decoding curve's slope is at most
+/// 1 / 0.4166 ... = 2.4 / 1.055 x 1.055^(1 - 1/2.4) ~ 2.43 at the top code (the
+/// same maximum as [`DIFF_FAIL_SRGB_PNG`]'s, whose half 8-bit code 0.5 / 255 maps to
+/// 4.454751e-3), so half a 16-bit code maps to at most 4.454751e-3 x 255 / 65535; plus the f64
+/// decode. Units: linear.
+pub const CHECK_PNG16_SRGB: f64 = 4.454_751e-3 * 255.0 / 65535.0 + gamma(8, U64);
+
+/// Relative rounding of an f16 (EXR half) sample: half an ulp, 2^-11. Units: relative.
+pub const CHECK_HALF_REL: f64 = 1.0 / 2048.0;
+
+/// Below this magnitude f16 samples are subnormal, with a fixed absolute step of 2^-24: the
+/// relative bound is applied to at least this value (2^-14 x 2^-11 = 2^-25 absolute, half the
+/// subnormal step). Units: linear.
+pub const CHECK_HALF_MIN_NORMAL: f64 = 1.0 / 16384.0;
+
+/// Coverage slack of the `gpu` preset, raster px: dEQP lets a rasterizer with 8 subpixel bits
+/// decide samples within one subpixel step, 2^-8 px, of an edge either way.
+pub const CHECK_GPU_COVERAGE_SLACK_PX: f64 = 1.0 / 256.0;
+
+/// Extra shading allowance of the `gpu` preset, in 8-bit codes of the scene's encoding: GPU
+/// `pow`, `normalize` and interpolators work in reduced precision (llvmpipe's exp2/log2 above are
+/// ~1.5e-7 relative, but desktop GPUs document 2-3 ulp of f32 per transcendental and interpolate
+/// at 8-12 fractional bits); two codes admit that while any catalogue mistake that changes
+/// shading moves interior pixels by many more.
+pub const CHECK_GPU_SHADING_CODES: f64 = 2.0;
+
+/// The linear size of one 8-bit code at its widest for an encoding (1 / 255 linear; twice the
+/// largest half-code interval, [`DIFF_FAIL_SRGB_PNG`], for sRGB). Units: linear.
+pub fn check_code_linear(encoding: crate::scene::Encoding) -> f64 {
+    match encoding {
+        crate::scene::Encoding::Linear => 1.0 / 255.0,
+        crate::scene::Encoding::Srgb => 2.0 * 4.454_751e-3,
+    }
+}
+
+/// Smallest length of a Phong triangle's interpolated normal that `check` bounds (a lower bound
+/// from the vertex normals' spread: min_i n_i . u, u the normalised sum). Below it the
+/// renormalisation error 4 bary_abs / n_min of [`fast_phong_abs`] is unbounded in practice, and
+/// such a triangle's interior samples are not held to a shading bound (their coverage still is).
+pub const CHECK_PHONG_MIN_NORMAL: f64 = 0.05;
+
+/// Raster coordinates (px) below which an edge endpoint exactly on the 1/256 px lattice is
+/// reproduced exactly by a rasterizer with 8 subpixel bits: 2^15 px keeps 256 x 2^15 = 2^23
+/// within f32's 24-bit significand, so the snapped coordinate is exact.
+pub const CHECK_LATTICE_MAX: f64 = 32768.0;
+
+/// Relative view-depth difference within which two surfaces covering one sample tie for an f32
+/// renderer (interpenetrating triangles near their intersection line, BSP fragments near a split
+/// line): either may win, and `check` accepts both. Derivation: an f32 depth is the transform of
+/// the vertices (12 roundings, as [`FAST_VERTEX_RASTER_REL`]) and the interpolation of 1/w or z
+/// across the triangle (barycentric weights, ~8 more, relative to the depth); the two surfaces'
+/// errors add: 2 x 20 roundings, doubled for margin, gamma(80, U32) = 4.8e-6. A BSP split moves by
+/// [`FAST_BSP_PLANE_EPS_REL`] of the scene, far below that. Units: relative to the view depth.
+pub const CHECK_DEPTH_TIE_REL: f64 = gamma(80, U32);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -761,64 +822,3 @@ mod tests {
         );
     }
 }
-
-// ---- check: external renderers ------------------------------------------------------------
-
-/// Half a 16-bit PNG code, linear encoding: a value read back from round(65535 v) is within
-/// 0.5 / 65535 of v, plus the f64 decode (two operations, gamma(4) with room). Units: linear.
-pub const CHECK_PNG16_LINEAR: f64 = 0.5 / 65535.0 + gamma(4, U64);
-
-/// Half a 16-bit PNG code in the sRGB encoding, as linear: the decoding curve's slope is at most
-/// 1 / 0.4166 ... = 2.4 / 1.055 x 1.055^(1 - 1/2.4) ~ 2.43 at the top code (the
-/// same maximum as [`DIFF_FAIL_SRGB_PNG`]'s, whose half 8-bit code 0.5 / 255 maps to
-/// 4.454751e-3), so half a 16-bit code maps to at most 4.454751e-3 x 255 / 65535; plus the f64
-/// decode. Units: linear.
-pub const CHECK_PNG16_SRGB: f64 = 4.454_751e-3 * 255.0 / 65535.0 + gamma(8, U64);
-
-/// Relative rounding of an f16 (EXR half) sample: half an ulp, 2^-11. Units: relative.
-pub const CHECK_HALF_REL: f64 = 1.0 / 2048.0;
-
-/// Below this magnitude f16 samples are subnormal, with a fixed absolute step of 2^-24: the
-/// relative bound is applied to at least this value (2^-14 x 2^-11 = 2^-25 absolute, half the
-/// subnormal step). Units: linear.
-pub const CHECK_HALF_MIN_NORMAL: f64 = 1.0 / 16384.0;
-
-/// Coverage slack of the `gpu` preset, raster px: dEQP lets a rasterizer with 8 subpixel bits
-/// decide samples within one subpixel step, 2^-8 px, of an edge either way.
-pub const CHECK_GPU_COVERAGE_SLACK_PX: f64 = 1.0 / 256.0;
-
-/// Extra shading allowance of the `gpu` preset, in 8-bit codes of the scene's encoding: GPU
-/// `pow`, `normalize` and interpolators work in reduced precision (llvmpipe's exp2/log2 above are
-/// ~1.5e-7 relative, but desktop GPUs document 2-3 ulp of f32 per transcendental and interpolate
-/// at 8-12 fractional bits); two codes admit that while any catalogue mistake that changes
-/// shading moves interior pixels by many more.
-pub const CHECK_GPU_SHADING_CODES: f64 = 2.0;
-
-/// The linear size of one 8-bit code at its widest for an encoding (1 / 255 linear; twice the
-/// largest half-code interval, [`DIFF_FAIL_SRGB_PNG`], for sRGB). Units: linear.
-pub fn check_code_linear(encoding: crate::scene::Encoding) -> f64 {
-    match encoding {
-        crate::scene::Encoding::Linear => 1.0 / 255.0,
-        crate::scene::Encoding::Srgb => 2.0 * 4.454_751e-3,
-    }
-}
-
-/// Smallest length of a Phong triangle's interpolated normal that `check` bounds (a lower bound
-/// from the vertex normals' spread: min_i n_i . u, u the normalised sum). Below it the
-/// renormalisation error 4 bary_abs / n_min of [`fast_phong_abs`] is unbounded in practice, and
-/// such a triangle's interior samples are not held to a shading bound (their coverage still is).
-pub const CHECK_PHONG_MIN_NORMAL: f64 = 0.05;
-
-/// Raster coordinates (px) below which an edge endpoint exactly on the 1/256 px lattice is
-/// reproduced exactly by a rasterizer with 8 subpixel bits: 2^15 px keeps 256 x 2^15 = 2^23
-/// within f32's 24-bit significand, so the snapped coordinate is exact.
-pub const CHECK_LATTICE_MAX: f64 = 32768.0;
-
-/// Relative view-depth difference within which two surfaces covering one sample tie for an f32
-/// renderer (interpenetrating triangles near their intersection line, BSP fragments near a split
-/// line): either may win, and `check` accepts both. Derivation: an f32 depth is the transform of
-/// the vertices (12 roundings, as [`FAST_VERTEX_RASTER_REL`]) and the interpolation of 1/w or z
-/// across the triangle (barycentric weights, ~8 more, relative to the depth); the two surfaces'
-/// errors add: 2 x 20 roundings, doubled for margin, gamma(80, U32) = 4.8e-6. A BSP split moves by
-/// [`FAST_BSP_PLANE_EPS_REL`] of the scene, far below that. Units: relative to the view depth.
-pub const CHECK_DEPTH_TIE_REL: f64 = gamma(80, U32);

@@ -98,7 +98,10 @@ fn the_same_seed_gives_the_same_files() {
                 .join("\n")
         };
         if strip(&x) != strip(&y) {
-            let line = strip(&x).lines().zip(strip(&y).lines()).position(|(p, q)| p != q);
+            let line = strip(&x)
+                .lines()
+                .zip(strip(&y).lines())
+                .position(|(p, q)| p != q);
             panic!("{n:?} differs (first at line {line:?})");
         }
     }
@@ -650,7 +653,12 @@ fn schema_errors(root: &Value, schema: &Value, v: &Value, at: &str, out: &mut Ve
     }
     if let Some(o) = v.as_object() {
         let props = s.get("properties").and_then(Value::as_object);
-        for r in s.get("required").and_then(Value::as_array).into_iter().flatten() {
+        for r in s
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
             if !o.contains_key(r.as_str().unwrap_or("")) {
                 out.push(format!("{at}: missing {r}"));
             }
@@ -660,7 +668,9 @@ fn schema_errors(root: &Value, schema: &Value, v: &Value, at: &str, out: &mut Ve
                 Some(ps) => schema_errors(root, ps, x, &format!("{at}.{k}"), out),
                 None => match s.get("additionalProperties") {
                     Some(Value::Bool(false)) => out.push(format!("{at}: unknown key {k}")),
-                    Some(a @ Value::Object(_)) => schema_errors(root, a, x, &format!("{at}.{k}"), out),
+                    Some(a @ Value::Object(_)) => {
+                        schema_errors(root, a, x, &format!("{at}.{k}"), out)
+                    }
                     _ => {}
                 },
             }
@@ -668,7 +678,9 @@ fn schema_errors(root: &Value, schema: &Value, v: &Value, at: &str, out: &mut Ve
     }
     if let Some(a) = v.as_array() {
         let n = |k: &str| s.get(k).and_then(Value::as_u64);
-        if n("minItems").is_some_and(|m| (a.len() as u64) < m) || n("maxItems").is_some_and(|m| (a.len() as u64) > m) {
+        if n("minItems").is_some_and(|m| (a.len() as u64) < m)
+            || n("maxItems").is_some_and(|m| (a.len() as u64) > m)
+        {
             out.push(format!("{at}: {} items", a.len()));
         }
         if let Some(items) = s.get("items") {
@@ -677,7 +689,12 @@ fn schema_errors(root: &Value, schema: &Value, v: &Value, at: &str, out: &mut Ve
             }
         }
     }
-    for sub in s.get("allOf").and_then(Value::as_array).into_iter().flatten() {
+    for sub in s
+        .get("allOf")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
         schema_errors(root, sub, v, at, out);
     }
     if let Some(one) = s.get("oneOf").and_then(Value::as_array) {
@@ -690,7 +707,10 @@ fn schema_errors(root: &Value, schema: &Value, v: &Value, at: &str, out: &mut Ve
             })
             .count();
         if valid != 1 {
-            out.push(format!("{at}: matches {valid} of oneOf's {} schemas", one.len()));
+            out.push(format!(
+                "{at}: matches {valid} of oneOf's {} schemas",
+                one.len()
+            ));
         }
     }
     if let (Some(cond), Some(then)) = (s.get("if"), s.get("then")) {
@@ -704,8 +724,10 @@ fn schema_errors(root: &Value, schema: &Value, v: &Value, at: &str, out: &mut Ve
 
 #[test]
 fn exported_scenes_follow_the_json_schema_in_the_repository() {
-    let schema: Value =
-        serde_json::from_str(&std::fs::read_to_string(root().join("docs/scene.schema.json")).unwrap()).unwrap();
+    let schema: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("docs/scene.schema.json")).unwrap(),
+    )
+    .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut scenes: Vec<PathBuf> = std::fs::read_dir(root().join("fixtures/scenes"))
         .unwrap()
@@ -720,7 +742,11 @@ fn exported_scenes_follow_the_json_schema_in_the_repository() {
         scenes.push(files.scene);
     }
     for s in &scenes {
-        let o = Command::new(bin()).args(["export", "--json"]).arg(s).output().unwrap();
+        let o = Command::new(bin())
+            .args(["export", "--json"])
+            .arg(s)
+            .output()
+            .unwrap();
         assert!(o.status.success(), "{}", s.display());
         let v: Value = serde_json::from_slice(&o.stdout).unwrap();
         let mut errors = Vec::new();

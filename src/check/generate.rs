@@ -565,7 +565,11 @@ fn exact_tiling(r: &mut ChaCha8Rng, c: &CaseCamera, spp: u32, budget: usize) -> 
     let k = (spp as f64).sqrt().round() as u32;
     // Sample positions along an axis: (m + 0.5) / k for even k (exact for k = 2, 4), and pixel
     // centres m + 0.5 for odd k (the middle sample of a pixel).
-    let step = if k % 2 == 0 { 1.0 / k as f64 } else { 1.0 };
+    let step = if k.is_multiple_of(2) {
+        1.0 / k as f64
+    } else {
+        1.0
+    };
     let (w, h) = (c.width as f64, c.height as f64);
     let (nx, ny) = (r.random_range(1..=3usize), r.random_range(1..=3usize));
     if 2 * nx * ny > budget {

@@ -130,6 +130,22 @@ pub struct PixelFailure {
     pub excess: f64,
 }
 
+impl PixelFailure {
+    /// "at (x, y), channel C: V where [LO, HI] is allowed (the reference R)".
+    pub fn describe(&self) -> String {
+        format!(
+            "at ({}, {}), channel {}: {:.6} where [{:.6}, {:.6}] is allowed (the reference {:.6})",
+            self.x,
+            self.y,
+            ["R", "G", "B"][self.channel],
+            self.actual,
+            self.lo,
+            self.hi,
+            self.reference
+        )
+    }
+}
+
 /// The verdict on one image.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Judgement {
@@ -646,7 +662,7 @@ impl Expectation {
         for (i, p) in image.pixels.iter().enumerate() {
             let (x, y) = (i as u32 % self.width, i as u32 / self.width);
             let mut fail: Option<PixelFailure> = None;
-            for c in 0..3 {
+            for (c, &v) in p.iter().take(3).enumerate() {
                 let (ql, clamps) = storage.quantum(self.encoding, self.lo[i][c]);
                 let (qh, _) = storage.quantum(self.encoding, self.hi[i][c]);
                 let (mut lo, mut hi) = (self.lo[i][c] - ql, self.hi[i][c] + qh);
@@ -655,7 +671,6 @@ impl Expectation {
                     lo = lo.clamp(0.0, 1.0);
                     hi = hi.clamp(0.0, 1.0);
                 }
-                let v = p[c];
                 let excess = if v.is_nan() {
                     f64::INFINITY
                 } else if v < lo {

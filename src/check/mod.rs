@@ -343,18 +343,11 @@ pub fn evaluate(
         let detail = wrong_image_detail(&judgement, diagnosis.as_ref());
         let what = match &judgement.worst {
             Some(f) => format!(
-                "{} of {} pixels outside the {} preset's intervals; the worst at ({}, {}), \
-                 channel {}: {:.6} where [{:.6}, {:.6}] is allowed (the reference {:.6})",
+                "{} of {} pixels outside the {} preset's intervals; the worst {}",
                 judgement.failed_pixels,
                 judgement.compared_pixels,
                 settings.preset.name(),
-                f.x,
-                f.y,
-                ["R", "G", "B"][f.channel],
-                f.actual,
-                f.lo,
-                f.hi,
-                f.reference
+                f.describe()
             ),
             None => judgement.reasons.join("; "),
         };
@@ -422,19 +415,10 @@ pub fn check_image(scene: &Scene, image: &Image, preset: Preset) -> Result<(), S
     }
     let d = SceneRenders::new(scene.clone(), scene.render.encoding)
         .diagnose(&Codes::of_submission(image, scene.render.encoding));
-    let worst = j.worst.as_ref().map_or(String::new(), |f| {
-        format!(
-            "; the worst at ({}, {}), channel {}: {:.6} where [{:.6}, {:.6}] is allowed (the \
-             reference {:.6})",
-            f.x,
-            f.y,
-            ["R", "G", "B"][f.channel],
-            f.actual,
-            f.lo,
-            f.hi,
-            f.reference
-        )
-    });
+    let worst = j
+        .worst
+        .as_ref()
+        .map_or(String::new(), |f| format!("; the worst {}", f.describe()));
     let first = j.first.as_ref().map_or(String::new(), |f| {
         format!("; the first at ({}, {})", f.x, f.y)
     });

@@ -201,7 +201,7 @@ pub fn read_pfm(bytes: &[u8], want: (u32, u32)) -> Result<Image, OutputProblem> 
         for x in 0..w as usize {
             let mut p = [0.0; 4];
             p[3] = 1.0;
-            for c in 0..channels as usize {
+            for (c, slot) in p.iter_mut().take(channels as usize).enumerate() {
                 let o = ((row * w as usize + x) * channels as usize + c) * 4;
                 let b = [data[o], data[o + 1], data[o + 2], data[o + 3]];
                 let v = if little {
@@ -217,7 +217,7 @@ pub fn read_pfm(bytes: &[u8], want: (u32, u32)) -> Result<Image, OutputProblem> 
                         value: v.to_string(),
                     });
                 }
-                p[c] = v;
+                *slot = v;
             }
             if channels == 1 {
                 p[1] = p[0];

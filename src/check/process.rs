@@ -99,18 +99,6 @@ impl RendererCommand {
             })
             .collect()
     }
-
-    /// The command line for one case, quoted for a POSIX shell (for "reproduce with" lines).
-    pub fn shell_line(
-        &self,
-        scene: &Path,
-        json: &Path,
-        out: &Path,
-        width: u32,
-        height: u32,
-    ) -> String {
-        shell_words::join(self.argv(scene, json, out, width, height))
-    }
 }
 
 /// The last `n` lines of a file (lossy UTF-8), for reports.

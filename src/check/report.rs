@@ -13,11 +13,11 @@ fn rgb(v: [f64; 3]) -> String {
 /// The breakdown as aligned text lines.
 pub fn breakdown_text(b: &PixelBreakdown) -> String {
     let mut s = format!(
-        "reference at pixel ({}, {}): triangle {} ({} shading), point ({:.4}, {:.4}, {:.4}), normal ({:.4}, {:.4}, {:.4})\n",
+        "reference at pixel ({}, {}): triangle {} ({}), point ({:.4}, {:.4}, {:.4}), normal ({:.4}, {:.4}, {:.4})\n",
         b.x,
         b.y,
         b.triangle,
-        b.shading,
+        b.note,
         b.point[0],
         b.point[1],
         b.point[2],

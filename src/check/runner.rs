@@ -11,13 +11,18 @@ use super::{
 use crate::image_io::{self, Image};
 use crate::reference::render::{RenderOptions, sample_hits};
 use crate::reference::{Breakdown, Deviations, Lighting};
-use crate::scene::{Scene, Shading};
+use crate::scene::{FlatColor, Scene, Shading};
+use glam::DVec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+/// A case of a run: its index, the case (None for a given scene file), its scene, how it went,
+/// and its scene file.
+type Member = (u64, Option<Case>, Scene, Outcome, PathBuf);
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -44,6 +49,8 @@ pub struct PixelBreakdown {
     pub point: [f64; 3],
     pub normal: [f64; 3],
     pub shading: &'static str,
+    /// Where the model was evaluated for this pixel.
+    pub note: &'static str,
     pub ambient: [f64; 3],
     /// Per light: diffuse, specular, N.L, the specular base (R.V or N.H).
     pub lights: Vec<LightBreakdown>,
@@ -139,13 +146,36 @@ pub fn breakdown_at(scene: &Scene, x: u32, y: u32) -> Option<PixelBreakdown> {
     let hit = hits.get(x, y)?;
     let t = &scene.triangles[hit.triangle];
     let b = hit.bary;
-    let p = t.p[0] * b.x + t.p[1] * b.y + t.p[2] * b.z;
     let face = t.face_normal()?;
-    let normal = match t.shading {
-        Shading::Flat => face,
-        Shading::Gouraud | Shading::Phong => (t.n[0] * b.x + t.n[1] * b.y + t.n[2] * b.z)
-            .try_normalize()
-            .unwrap_or(face),
+    let vertex_normal = |i: usize| if t.n[i] == DVec3::ZERO { face } else { t.n[i] };
+    // Where the model is evaluated for this pixel: flat shading once per triangle (the centroid
+    // with the face normal, or the provoking vertex with its normal), Phong at the sample's
+    // point; Gouraud interpolates the vertices' colours, so the model at the point is shown.
+    let (p, normal, note) = match t.shading {
+        Shading::Flat => match scene.render.flat_color {
+            FlatColor::Centroid => (
+                (t.p[0] + t.p[1] + t.p[2]) / 3.0,
+                face,
+                "flat: the model at the centroid",
+            ),
+            FlatColor::ProvokingVertex => (
+                t.p[2],
+                vertex_normal(2),
+                "flat: the model at the provoking (last) vertex",
+            ),
+        },
+        Shading::Gouraud | Shading::Phong => {
+            let p = t.p[0] * b.x + t.p[1] * b.y + t.p[2] * b.z;
+            let n = (t.n[0] * b.x + t.n[1] * b.y + t.n[2] * b.z)
+                .try_normalize()
+                .unwrap_or(face);
+            let note = if t.shading == Shading::Gouraud {
+                "gouraud: the pixel interpolates the vertices' colours; the model at the point"
+            } else {
+                "phong: the model at the pixel's point"
+            };
+            (p, n, note)
+        }
     };
     let lighting = Lighting::new(scene, Deviations::NONE);
     let Breakdown {
@@ -162,6 +192,7 @@ pub fn breakdown_at(scene: &Scene, x: u32, y: u32) -> Option<PixelBreakdown> {
         point: p.to_array(),
         normal: used.to_array(),
         shading: crate::scene::export::shading_name(t.shading),
+        note,
         ambient: ambient.to_array(),
         lights: lights
             .iter()
@@ -252,8 +283,7 @@ pub fn run(plan: Plan) -> Result<Summary, String> {
     let mut per_verdict: BTreeMap<Verdict, usize> = BTreeMap::new();
     let mut timing = Timing::default();
     let mut setup_errors = Vec::new();
-    let mut groups: BTreeMap<Identity, Vec<(u64, Option<Case>, Scene, Outcome, PathBuf)>> =
-        BTreeMap::new();
+    let mut groups: BTreeMap<Identity, Vec<Member>> = BTreeMap::new();
     let mut passed = 0;
     for (i, r) in rows {
         match r {
@@ -274,8 +304,7 @@ pub fn run(plan: Plan) -> Result<Summary, String> {
     }
 
     // Each distinct failure: the unshrunk case is saved first, then shrunk, then re-run.
-    let groups: Vec<(Identity, Vec<(u64, Option<Case>, Scene, Outcome, PathBuf)>)> =
-        groups.into_iter().collect();
+    let groups: Vec<(Identity, Vec<Member>)> = groups.into_iter().collect();
     let pb = bar(
         groups.len() as u64,
         plan.progress && plan.shrink.is_some(),
@@ -338,7 +367,7 @@ fn finish_failure(
     plan: &Plan,
     k: usize,
     identity: Identity,
-    members: Vec<(u64, Option<Case>, Scene, Outcome, PathBuf)>,
+    members: Vec<Member>,
     failures_dir: &Path,
 ) -> Failure {
     let cases: Vec<u64> = members.iter().map(|m| m.0).collect();

@@ -19,7 +19,6 @@
 //!
 //! proptest! {
 //!     #![proptest_config(ProptestConfig { cases: 8, ..ProptestConfig::default() })]
-//!     #[test]
 //!     fn my_renderer_draws_what_the_oracle_says(
 //!         scene in strategy::scenes(Profile::resolve("minimal").unwrap())
 //!     ) {
@@ -70,7 +69,7 @@ impl Strategy for SceneStrategy {
     type Value = Scene;
 
     fn new_tree(&self, runner: &mut TestRunner) -> NewTree<Self> {
-        use proptest::prelude::RngCore;
+        use rand::Rng as _;
         loop {
             let seed = runner.rng().next_u64();
             let case = inline(generate(&self.profile, seed, 0).case);

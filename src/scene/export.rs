@@ -2,7 +2,8 @@
 //! language needs, with nothing left to derive.
 //!
 //! Every triangle carries its three positions, its resolved unit vertex normals (OBJ `vn`, or the
-//! area-weighted sums the loader computed; `[0, 0, 0]` where a vertex has none), its unit face
+//! area-weighted sums the loader computed; `[0, 0, 0]` where a vertex has none, as
+//! `scene::Triangle::n` holds it), its unit face
 //! normal (`null` for a triangle of zero area, which draws nothing), its material index and its
 //! shading mode in force. Materials are the per-channel products Ka, Kd, Ks (albedo and specular
 //! colour folded in) and the exponent n. The camera is given both as eye/target/up with its
