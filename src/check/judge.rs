@@ -283,6 +283,8 @@ struct Edge {
     a: DVec2,
     b: DVec2,
     slack: f64,
+    /// The slack the preset gives an edge of these endpoints off the lattice (fine-grid px).
+    nominal: f64,
     triangle: usize,
     silhouette: bool,
 }
@@ -432,18 +434,20 @@ impl Expectation {
                     None => true, // a near- or far-plane cut
                 };
                 let mag = (a - centre).length().max((b - centre).length()) + half_diag;
-                let slack = match preset {
-                    Preset::F32 | Preset::Antialiased if on_lattice(a) && on_lattice(b) => 0.0,
+                let nominal = match preset {
                     Preset::F32 | Preset::Antialiased => tol::fast_coverage_slack_px(mag),
                     Preset::Gpu => {
                         tol::CHECK_GPU_COVERAGE_SLACK_PX + tol::FAST_VERTEX_RASTER_REL * mag
                     }
                     Preset::Student => unreachable!(),
                 };
+                let lattice = preset != Preset::Gpu && on_lattice(a) && on_lattice(b);
+                let slack = if lattice { 0.0 } else { nominal };
                 edges.push(Edge {
                     a: a * kf,
                     b: b * kf,
                     slack: slack * kf,
+                    nominal: nominal * kf,
                     triangle: ti,
                     silhouette,
                 });
@@ -491,6 +495,8 @@ impl Expectation {
             .collect();
         let clamp = scene.render.clamp;
         let background = scene.render.background;
+        // The slack of a line where two surfaces cross (never on the lattice), fine-grid px.
+        let crossing_slack = edges.iter().map(|e| e.nominal).fold(0.0, f64::max);
         // Each triangle's fine raster bounding box, for the depth-tie search.
         let mut boxes: Vec<Option<(DVec2, DVec2)>> = vec![None; scene.triangles.len()];
         for e in &edges {
@@ -547,15 +553,37 @@ impl Expectation {
             // renderer.
             if let Some(h) = hits.values[i] {
                 let tie = tol::CHECK_DEPTH_TIE_REL * h.depth.abs();
+                // Where two surfaces cross, the line of equal depth is an edge of the visible
+                // image: snapping moves it like any edge, by up to the coverage slack. Its
+                // distance from the sample is the depth difference over that difference's
+                // gradient (both planes meet the neighbouring samples' rays too).
+                let depth_at = |ti: usize, dq: DVec2| {
+                    let (o2, d2) = cam.ray(q + dq);
+                    on_ray(ti, o2, d2).map(|r| r.1)
+                };
                 for (ti, b) in boxes.iter().enumerate() {
                     let Some((bl, bh)) = b else { continue };
                     if ti == h.triangle || q.x < bl.x || q.y < bl.y || q.x > bh.x || q.y > bh.y {
                         continue;
                     }
-                    if let Some((value, depth, w)) = on_ray(ti, o, d)
-                        && w.iter().all(|&x| x > 0.0)
-                        && (depth - h.depth).abs() <= tie
-                    {
+                    let Some((value, depth, w)) = on_ray(ti, o, d) else {
+                        continue;
+                    };
+                    if !w.iter().all(|&x| x > 0.0) {
+                        continue;
+                    }
+                    let delta = depth - h.depth;
+                    let crossing = |dq: DVec2| -> Option<f64> {
+                        Some(depth_at(ti, dq)? - depth_at(h.triangle, dq)? - delta)
+                    };
+                    let near_crossing = match (crossing(DVec2::X), crossing(DVec2::Y)) {
+                        (Some(gx), Some(gy)) => {
+                            let g = DVec2::new(gx, gy).length();
+                            g > 0.0 && delta.abs() / g <= crossing_slack
+                        }
+                        _ => false,
+                    };
+                    if delta.abs() <= tie || near_crossing {
                         widen(value, bounds[ti], &mut lo, &mut hi);
                         special = true;
                     }

@@ -254,7 +254,7 @@ mod tests {
         img.set(2, 1, [-1.0, 2.0, 0.125, 1.0]);
         let bytes = pfm_bytes(&img);
         // The first data row is the image's bottom row (y = 1): pixel (0, 1) then (1, 1), (2, 1).
-        let first = 13; // "PF\n3 2\n-1.0\n"
+        let first = 12; // "PF\n3 2\n-1.0\n"
         assert_eq!(&bytes[..first], b"PF\n3 2\n-1.0\n");
         let v = f32::from_le_bytes(bytes[first + 24..first + 28].try_into().unwrap());
         assert_eq!(v, -1.0);
