@@ -413,9 +413,26 @@ fn the_runner_survives_renderers_that_crash_hang_or_write_garbage() {
             .trim()
             .parse()
             .unwrap();
-        // SAFETY: kill with signal 0 only asks whether the process exists.
-        let alive = unsafe { libc::kill(pid, 0) } == 0;
-        assert!(!alive, "the renderer's child {pid} outlived the timeout");
+        // Killed processes are reaped by init shortly after; a zombie is dead. SAFETY: kill with
+        // signal 0 only asks whether the process exists.
+        let running = || {
+            let exists = unsafe { libc::kill(pid, 0) } == 0;
+            let zombie = std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| {
+                s.rsplit(')')
+                    .next()
+                    .is_some_and(|r| r.trim_start().starts_with('Z'))
+            });
+            exists && !zombie
+        };
+        let mut tries = 0;
+        while running() && tries < 50 {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            tries += 1;
+        }
+        assert!(
+            !running(),
+            "the renderer's child {pid} outlived the timeout"
+        );
     }
 }
 

@@ -261,8 +261,48 @@ fn shading_bound(
     } else {
         0.0
     };
+    // The model's own discontinuities at the points where flat and Gouraud shading evaluate
+    // it: the specular gate [N.L > 0] and the two-sided flip at N.V = 0. Where N.L or N.V there
+    // is within an f32 dot product's error of 0, a correct f32 renderer may fall on either side,
+    // and its colour jumps by the gated specular term (at most att Ii Ks) or, for the flip, by
+    // anything up to the whole value; the jump then spreads over the triangle by interpolation.
+    let points: Vec<(DVec3, DVec3)> = match t.shading {
+        Shading::Flat => match scene.render.flat_color {
+            crate::scene::FlatColor::Centroid => vec![((t.p[0] + t.p[1] + t.p[2]) / 3.0, face)],
+            crate::scene::FlatColor::ProvokingVertex => vec![(t.p[2], normals[2])],
+        },
+        Shading::Gouraud => (0..3).map(|i| (t.p[i], normals[i])).collect(),
+        Shading::Phong => Vec::new(),
+    };
+    let dot_err = tol::fast_dot_abs(kappa);
+    let mut jump = DVec3::ZERO;
+    for &(p, n) in &points {
+        let v = (eye - p).normalize_or_zero();
+        if scene.render.two_sided && n.dot(v).abs() <= dot_err {
+            jump = jump.max(m.ka * scene.ambient + kd + ks);
+        }
+        for l in &scene.lights {
+            let (dir, att) = match *l {
+                Light::Point {
+                    position,
+                    attenuation,
+                    ..
+                } => {
+                    let att = match attenuation {
+                        Some([kc, ..]) if kc > 0.0 => 1.0 / kc,
+                        _ => 1.0,
+                    };
+                    ((position - p).normalize_or_zero(), att)
+                }
+                Light::Directional { direction, .. } => (-direction, 1.0),
+            };
+            if n.dot(dir).abs() <= dot_err {
+                jump += l.intensity() * m.ks * att;
+            }
+        }
+    }
     std::array::from_fn(|c| {
-        let eval = tol::fast_eval_abs(kd[c], ks[c], m.n, kappa);
+        let eval = tol::fast_eval_abs(kd[c], ks[c], m.n, kappa) + jump[c];
         let b = match t.shading {
             Shading::Flat => eval,
             Shading::Gouraud => {
