@@ -591,6 +591,7 @@ impl Expectation {
             // Depth ties: another triangle covering the sample at (nearly) the winner's depth,
             // where two surfaces interpenetrate or a BSP split runs, may win in a correct f32
             // renderer.
+            let behind_silhouette = near[i].iter().any(|&ei| edges[ei].silhouette);
             if let Some(h) = hits.values[i] {
                 let tie = tol::CHECK_DEPTH_TIE_REL * h.depth.abs();
                 // Where two surfaces cross, the line of equal depth is an edge of the visible
@@ -623,7 +624,9 @@ impl Expectation {
                         }
                         _ => false,
                     };
-                    if delta.abs() <= tie || near_crossing {
+                    // Beside a silhouette edge, whatever lies behind the edge's triangle shows
+                    // where a correct renderer leaves the sample uncovered by it.
+                    if delta.abs() <= tie || near_crossing || behind_silhouette {
                         widen(value, bounds[ti], &mut lo, &mut hi);
                         special = true;
                     }
