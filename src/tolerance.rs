@@ -729,6 +729,13 @@ pub const CHECK_PHONG_MIN_NORMAL: f64 = 0.05;
 /// within f32's 24-bit significand, so the snapped coordinate is exact.
 pub const CHECK_LATTICE_MAX: f64 = 32768.0;
 
+/// Relative rounding of an f32 renderer's box filter over `spp` samples (a sum of spp values,
+/// the background's share and one division): gamma(spp + 2, U32). It matters only for float
+/// outputs (EXR, PFM), whose own storage rounding is one U32. Units: relative to the value.
+pub fn check_filter_rel(spp: u32) -> f64 {
+    gamma(spp + 2, U32)
+}
+
 /// Relative view-depth difference within which two surfaces covering one sample tie for an f32
 /// renderer (interpenetrating triangles near their intersection line, BSP fragments near a split
 /// line): either may win, and `check` accepts both. Derivation: an f32 depth is the transform of

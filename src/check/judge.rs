@@ -175,6 +175,9 @@ pub struct Expectation {
     hi: Vec<[f64; 3]>,
     class: Vec<PixelClass>,
     encoding: Encoding,
+    /// Relative rounding of an f32 box filter over the scene's samples
+    /// ([`tol::check_filter_rel`]).
+    filter_rel: f64,
 }
 
 /// Largest f32 shading error of triangle `t`'s samples, channel-wise (see the module docs);
@@ -365,6 +368,7 @@ impl Expectation {
                 class: vec![PixelClass::Interior; n],
                 reference,
                 encoding,
+                filter_rel: 0.0,
             };
         }
         let k_scene = grid_side(scene.render.samples_per_pixel).unwrap_or(1);
@@ -712,6 +716,7 @@ impl Expectation {
             hi,
             class,
             encoding,
+            filter_rel: tol::check_filter_rel(scene.render.samples_per_pixel),
         }
     }
 
@@ -736,7 +741,9 @@ impl Expectation {
             for (c, &v) in p.iter().take(3).enumerate() {
                 let (ql, clamps) = storage.quantum(self.encoding, self.lo[i][c]);
                 let (qh, _) = storage.quantum(self.encoding, self.hi[i][c]);
-                let (mut lo, mut hi) = (self.lo[i][c] - ql, self.hi[i][c] + qh);
+                // The renderer's own f32 box filter rounds its mean of samples too.
+                let f = self.filter_rel * self.lo[i][c].abs().max(self.hi[i][c].abs());
+                let (mut lo, mut hi) = (self.lo[i][c] - ql - f, self.hi[i][c] + qh + f);
                 if clamps {
                     // Encoding clamps to [0, 1]: a value beyond either end is stored as the end.
                     lo = lo.clamp(0.0, 1.0);
