@@ -683,11 +683,10 @@ pub const RENDER_LOG_TAIL_BYTES: usize = 2_000;
 /// 0.5 / 65535 of v, plus the f64 decode (two operations, gamma(4) with room). Units: linear.
 pub const CHECK_PNG16_LINEAR: f64 = 0.5 / 65535.0 + gamma(4, U64);
 
-/// Half a 16-bit PNG code in the sRGB encoding, as linear: the decoding curve's slope is at most
-/// 1 / 0.4166 ... = 2.4 / 1.055 x 1.055^(1 - 1/2.4) ~ 2.43 at the top code (the
-/// same maximum as [`DIFF_FAIL_SRGB_PNG`]'s, whose half 8-bit code 0.5 / 255 maps to
-/// 4.454751e-3), so half a 16-bit code maps to at most 4.454751e-3 x 255 / 65535; plus the f64
-/// decode. Units: linear.
+/// Half a 16-bit PNG code in the sRGB encoding, as linear: the decoding curve's slope is
+/// largest at the top code, (2.4 / 1.055) ((1 + 0.055) / 1.055)^1.4 = 2.275, where half an 8-bit
+/// code (0.5 / 255) maps to the 4.454751e-3 of [`DIFF_FAIL_SRGB_PNG`]; half a 16-bit code is 255 /
+/// 65535 of that; plus the f64 decode. Units: linear.
 pub const CHECK_PNG16_SRGB: f64 = 4.454_751e-3 * 255.0 / 65535.0 + gamma(8, U64);
 
 /// Relative rounding of an f16 (EXR half) sample: half an ulp, 2^-11. Units: relative.
@@ -702,11 +701,12 @@ pub const CHECK_HALF_MIN_NORMAL: f64 = 1.0 / 16384.0;
 /// decide samples within one subpixel step, 2^-8 px, of an edge either way.
 pub const CHECK_GPU_COVERAGE_SLACK_PX: f64 = 1.0 / 256.0;
 
-/// Extra shading allowance of the `gpu` preset, in 8-bit codes of the scene's encoding: GPU
-/// `pow`, `normalize` and interpolators work in reduced precision (llvmpipe's exp2/log2 above are
-/// ~1.5e-7 relative, but desktop GPUs document 2-3 ulp of f32 per transcendental and interpolate
-/// at 8-12 fractional bits); two codes admit that while any catalogue mistake that changes
-/// shading moves interior pixels by many more.
+/// Extra shading allowance of the `gpu` preset, in 8-bit codes of the scene's encoding. A policy,
+/// not a derived bound: GPU `pow`, `normalize` and interpolators run in reduced precision that
+/// varies by vendor and is not bounded by one formula (llvmpipe's exp2/log2, derived above, are
+/// ~1.5e-7 relative; other drivers document looser transcendentals). Two codes admit that, while
+/// the catalogue mistakes that change shading move interior pixels by many more (every bug of
+/// `tests/check.rs` is still found at `f32`; `gpu` is not yet checked against a GPU renderer).
 pub const CHECK_GPU_SHADING_CODES: f64 = 2.0;
 
 /// The linear size of one 8-bit code at its widest for an encoding (1 / 255 linear; twice the
@@ -728,6 +728,13 @@ pub const CHECK_PHONG_MIN_NORMAL: f64 = 0.05;
 /// reproduced exactly by a rasterizer with 8 subpixel bits: 2^15 px keeps 256 x 2^15 = 2^23
 /// within f32's 24-bit significand, so the snapped coordinate is exact.
 pub const CHECK_LATTICE_MAX: f64 = 32768.0;
+
+/// How far (raster px) the exported matrices' composition may put a point from the reference
+/// camera's own raster position, in the export's unit test. Derivation: the two computations are
+/// ~20 f64 operations each on coordinates below 100 px (the test's image sides), so each is within
+/// about gamma(20, U64) x 100 px = 2.2e-13 px; 1e-9 px leaves four orders of margin and is still
+/// nine orders below a convention error (a flipped axis or a half-pixel shift moves pixels).
+pub const EXPORT_MATRIX_PX: f64 = 1e-9;
 
 /// Relative rounding of an f32 renderer's box filter over `spp` samples (a sum of spp values,
 /// the background's share and one division): gamma(spp + 2, U32). It matters only for float

@@ -22,12 +22,6 @@ const HARD_CASE_PROBABILITY: f64 = 0.25;
 /// f32 ulp to ~1e-3, so a renderer that does not compute relative to the camera shows it.
 const FAR_OFFSET: f64 = 1e4;
 
-/// The feature switches a generated case exercises, for counting coverage over many cases.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Features {
-    pub names: Vec<&'static str>,
-}
-
 /// The generator's choices for one case, beside the case itself.
 #[derive(Debug, Clone)]
 pub struct Generated {

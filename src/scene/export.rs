@@ -266,10 +266,11 @@ mod tests {
                 let via_matrices = clip.truncate() / clip.w;
                 let want = rc.to_raster(rc.to_view(p));
                 let err = (via_matrices.truncate() - want).length();
-                // Two compositions of ~20 f64 operations on coordinates below 100 px: 1e-11 px
-                // is ~1e4 ulps of margin (crate::tolerance::RAY_HIT_REL scale), far below any
-                // convention error (which moves a point by pixels).
-                assert!(err < 1e-11 * 100.0, "{p}: {via_matrices} vs {want}");
+                // A convention error moves a point by pixels; rounding, by EXPORT_MATRIX_PX.
+                assert!(
+                    err < crate::tolerance::EXPORT_MATRIX_PX,
+                    "{p}: {via_matrices} vs {want}"
+                );
                 // Depth: the near plane maps to 0 and the far plane to 1, linear in 1/d for
                 // perspective; here just inside [0, 1].
                 assert!((0.0..=1.0).contains(&via_matrices.z), "{}", via_matrices.z);
